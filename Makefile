@@ -1,0 +1,36 @@
+# Set-up is part of every target: each creates .venv and installs what is missing.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.install-stamp
+LLVM   := $(VENV)/.llvm-stamp
+JOBS   ?= 2
+
+.PHONY: install test test-all demo clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+
+$(STAMP): pyproject.toml | $(PY)
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+$(LLVM): scripts/ensure_llvm.sh | $(PY)
+	scripts/ensure_llvm.sh
+	touch $(LLVM)
+
+install: $(STAMP) $(LLVM)
+
+test: install
+	$(PY) -m pytest -q -m "not slow"
+
+test-all: install
+	$(PY) -m pytest -q
+
+demo: install
+	$(PY) -m envs.demo --out out/demo
+
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

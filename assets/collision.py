@@ -1,0 +1,104 @@
+"""Convex decomposition (PyBullet's V-HACD) of glass assets, cached on disk.
+
+A dynamic PyBullet body collides as the convex hull of its mesh, which would turn a cup into a
+solid cylinder; V-HACD splits it into convex parts that keep the cavity. Results are cached under
+`cache_dir("vhacd")`, keyed by the asset's name, its exact geometry and the decomposition
+parameters, so a second call is a file lookup.
+"""
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import hashlib
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from assets.cache import cache_dir
+
+
+@dataclass(frozen=True)
+class VhacdParams:
+    """V-HACD settings (see pybullet.vhacd)."""
+
+    resolution: int = 200_000
+    """Maximum voxels in the voxelisation stage."""
+    depth: int = 20
+    concavity: float = 0.0015
+    max_vertices_per_hull: int = 64
+    min_volume_per_hull: float = 0.0001
+
+
+@dataclass(frozen=True)
+class CollisionMesh:
+    """A cached decomposition: the OBJ file PyBullet loads, and whether it came from the cache."""
+
+    path: Path
+    cache_hit: bool
+
+
+def cache_key(asset, params: VhacdParams) -> str:
+    """Hex key from the asset's name, geometry hash and the decomposition parameters."""
+    spec = json.dumps({"name": asset.name, "mesh": asset.mesh_hash, "vhacd": dataclasses.asdict(params)},
+                      sort_keys=True)
+    return hashlib.sha256(spec.encode()).hexdigest()[:24]
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence C-level stdout (V-HACD prints its progress there)."""
+    fd = os.dup(1)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            yield
+    finally:
+        os.dup2(fd, 1)
+        os.close(fd)
+
+
+def collision_mesh(asset, params: VhacdParams = VhacdParams()) -> CollisionMesh:
+    """Decompose `asset` into convex hulls (cached) and return the OBJ path."""
+    import pybullet
+
+    directory = cache_dir("vhacd")
+    target = directory / f"{asset.name}-{cache_key(asset, params)}.obj"
+    if target.exists():
+        return CollisionMesh(target, True)
+    with tempfile.TemporaryDirectory(dir=directory) as tmp:
+        source = Path(tmp) / "in.obj"
+        write_obj(source, asset.vertices, asset.faces)
+        out = Path(tmp) / "out.obj"
+        with _quiet_stdout():
+            pybullet.vhacd(str(source), str(out), str(Path(tmp) / "log.txt"),
+                           resolution=params.resolution, depth=params.depth, concavity=params.concavity,
+                           maxNumVerticesPerCH=params.max_vertices_per_hull,
+                           minVolumePerCH=params.min_volume_per_hull)
+        if not out.exists() or not read_obj_parts(out):
+            raise RuntimeError(f"V-HACD produced no hulls for {asset.name}")
+        os.replace(out, target)  # atomic: parallel workers never see a partial file
+    return CollisionMesh(target, False)
+
+
+def write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
+    """Write a triangle mesh as Wavefront OBJ (1-based indices)."""
+    with open(path, "w") as f:
+        np.savetxt(f, vertices, fmt="v %.9g %.9g %.9g")
+        np.savetxt(f, faces + 1, fmt="f %d %d %d")
+
+
+def read_obj_parts(path: Path) -> list[np.ndarray]:
+    """Vertex arrays (n_i, 3) of each `o` object in an OBJ file (V-HACD output)."""
+    parts: list[list[list[float]]] = []
+    for line in Path(path).read_text().splitlines():
+        if line.startswith("o "):
+            parts.append([])
+        elif line.startswith("v "):
+            if not parts:
+                parts.append([])
+            parts[-1].append([float(x) for x in line.split()[1:4]])
+    return [np.asarray(p) for p in parts if p]

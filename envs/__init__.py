@@ -1,0 +1,1 @@
+"""Scenes, PyBullet world, Mitsuba rendering, sensors and the gymnasium environment."""

@@ -1,0 +1,1 @@
+"""Metrics, the results record format, scoring, the benchmark command and its reports."""

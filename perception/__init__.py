@@ -1,0 +1,1 @@
+"""Pose estimators: the estimator API and registry, StereoPose, baselines and the oracle."""

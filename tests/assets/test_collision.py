@@ -1,0 +1,24 @@
+from scipy.spatial import ConvexHull
+
+from assets import VhacdParams, collision_mesh, make_asset
+from assets.collision import cache_key, read_obj_parts
+
+
+def test_vhacd_result_is_cached_and_keeps_the_cavity():
+    cup = make_asset("cup", "test", 0)
+    params = VhacdParams(resolution=60_000)
+    first = collision_mesh(cup, params)
+    second = collision_mesh(cup, params)
+    assert not first.cache_hit and second.cache_hit
+    assert first.path == second.path
+    parts = read_obj_parts(first.path)
+    assert len(parts) > 3
+    hull_volume = sum(ConvexHull(p).volume for p in parts)
+    assert hull_volume < 0.8 * cup.mesh.convex_hull.volume  # not a solid cylinder
+
+
+def test_cache_key_depends_on_instance_and_parameters():
+    a, b = make_asset("cup", "test", 0), make_asset("cup", "test", 1)
+    assert cache_key(a, VhacdParams()) != cache_key(b, VhacdParams())
+    assert cache_key(a, VhacdParams()) != cache_key(a, VhacdParams(resolution=50_000))
+    assert cache_key(a, VhacdParams()) == cache_key(a, VhacdParams())
