@@ -1,0 +1,49 @@
+"""The oracle: ground-truth poses, optionally perturbed by noise of an exact size."""
+from __future__ import annotations
+
+import numpy as np
+
+from perception.api import Observation, PoseEstimate, PoseEstimator
+
+
+def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
+    """(3, 3) rotation by `angle` (rad) about the unit vector `axis` (Rodrigues)."""
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
+
+
+class OracleEstimator(PoseEstimator):
+    """Returns the true pose of every object; the only estimator fed ground truth.
+
+    With noise, each estimate is rotated by exactly `rotation_noise_deg` about a random axis and
+    shifted by exactly `translation_noise_m` in a random direction (drawn from `seed`).
+    """
+
+    uses_ground_truth = True
+
+    def __init__(self, rotation_noise_deg: float = 0.0, translation_noise_m: float = 0.0, seed: int = 0):
+        if rotation_noise_deg < 0 or translation_noise_m < 0:
+            raise ValueError("noise sizes must be >= 0")
+        self.rotation_noise_deg = float(rotation_noise_deg)
+        self.translation_noise_m = float(translation_noise_m)
+        self.rng = np.random.default_rng(seed)
+        noisy = self.rotation_noise_deg > 0 or self.translation_noise_m > 0
+        self.name = (f"oracle_{self.translation_noise_m * 1000:g}mm_{self.rotation_noise_deg:g}deg"
+                     if noisy else "oracle")
+
+    def estimate(self, obs: Observation, ground_truth: list[dict] | None = None) -> list[PoseEstimate]:
+        """Estimates from `ground_truth` (the env's `info["objects"]`), one per object."""
+        if ground_truth is None:
+            raise ValueError("the oracle needs the env's ground truth (info['objects'])")
+        estimates = []
+        for gt in ground_truth:
+            R, t = np.asarray(gt["R"], float), np.asarray(gt["t"], float)
+            if self.rotation_noise_deg > 0:
+                axis = self.rng.normal(size=3)
+                R = rotation_about(axis, np.deg2rad(self.rotation_noise_deg)) @ R
+            if self.translation_noise_m > 0:
+                step = self.rng.normal(size=3)
+                t = t + self.translation_noise_m * step / np.linalg.norm(step)
+            estimates.append(PoseEstimate(int(gt["slot"]), gt["category"], R, t, np.asarray(gt["extents"], float)))
+        return estimates

@@ -1,0 +1,57 @@
+"""Estimator registry: built-in names, "package.module:factory" strings, and plug-ins published
+under the entry-point group `transparent_grasp.estimators`."""
+from __future__ import annotations
+
+import importlib
+from importlib.metadata import entry_points
+from typing import Callable
+
+from perception.api import PoseEstimator
+
+ENTRY_POINT_GROUP = "transparent_grasp.estimators"
+
+BUILTIN: dict[str, str] = {
+    "oracle": "perception.oracle:OracleEstimator",
+}
+"""Built-in estimator names and the factories they resolve to (imported lazily)."""
+
+
+def _load(target: str) -> Callable[..., PoseEstimator]:
+    module_name, _, attr = target.partition(":")
+    if not module_name or not attr:
+        raise ValueError(f"estimator spec {target!r} is not of the form 'package.module:factory'")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as err:
+        raise ValueError(f"estimator spec {target!r}: cannot import {module_name!r} ({err})") from err
+    try:
+        return getattr(module, attr)
+    except AttributeError as err:
+        raise ValueError(f"estimator spec {target!r}: {module_name!r} has no attribute {attr!r}") from err
+
+
+def _plugins() -> dict[str, object]:
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def list_estimators() -> list[str]:
+    """Names accepted by `make_estimator`: built-ins first, then installed plug-ins."""
+    return list(BUILTIN) + sorted(n for n in _plugins() if n not in BUILTIN)
+
+
+def make_estimator(spec: str, **kwargs) -> PoseEstimator:
+    """Create an estimator from a built-in name, a plug-in name or a "module:factory" string."""
+    if spec in BUILTIN:
+        factory = _load(BUILTIN[spec])
+    elif ":" in spec:
+        factory = _load(spec)
+    else:
+        plugins = _plugins()
+        if spec not in plugins:
+            raise ValueError(f"unknown estimator {spec!r}; known: {', '.join(list_estimators())} "
+                             "(or give 'package.module:factory')")
+        factory = plugins[spec].load()
+    estimator = factory(**kwargs)
+    if not isinstance(estimator, PoseEstimator):
+        raise TypeError(f"{spec!r} made a {type(estimator).__name__}, not a PoseEstimator")
+    return estimator
