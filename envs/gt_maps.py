@@ -1,0 +1,176 @@
+"""Exact ground truth by ray casting the straight (unrefracted) camera rays (issue 3, paper §III-B).
+
+Per view: the instance mask (first hit), the z-depth of the first surface, and for each object
+the front and back NOCS maps — the NOCS of the nearest and of the farthest intersection of the
+pixel's ray with that object's model, over the pixels where the object is the first hit. Also
+per object: whether a mug's handle is hit (front or back) by a ray through its mask, and the
+visible fraction (first-hit pixels over the pixels whose ray meets the object at all).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from envs.camera import Intrinsics, pixel_rays, project
+from envs.mitsuba_scene import MitsubaScene
+from envs.scene import PlacedObject
+
+OTHER, MISS = -2, -1
+STEP = 2e-5
+"""Distance (m) a continued ray starts past the surface it passed through."""
+
+
+@dataclass
+class ObjectTruth:
+    """Per-object ground truth of one view."""
+
+    pixels: int
+    """First-hit (modal) pixel count."""
+    amodal_pixels: int
+    """Pixels whose ray meets the object at all (occluders ignored), inside the image."""
+    handle_visible: bool
+
+    @property
+    def visible_fraction(self) -> float:
+        return self.pixels / self.amodal_pixels if self.amodal_pixels else 0.0
+
+
+@dataclass
+class ViewTruth:
+    """Ground-truth maps of one view (H, W)."""
+
+    instance_mask: np.ndarray
+    """uint8: 0 none, k + 1 = object k is the first surface hit."""
+    depth: np.ndarray
+    """float32 z-depth (m) of the first surface hit, glass included; 0 where nothing is hit."""
+    background_depth: np.ndarray
+    """float32 z-depth of the first non-object surface (what a sensor sees through glass); 0 if none."""
+    front_nocs: np.ndarray
+    """float32 (H, W, 3) NOCS of the nearest intersection with the mask's object; 0 elsewhere."""
+    back_nocs: np.ndarray
+    """float32 (H, W, 3) NOCS of the farthest intersection with the mask's object; 0 elsewhere."""
+    objects: list[ObjectTruth]
+
+
+class RayCaster:
+    """Casts rays against a loaded `MitsubaScene` and labels what they hit."""
+
+    def __init__(self, scene: MitsubaScene):
+        self.scene = scene
+        self.mi = scene.mi
+        names = [shape.id() for shape in scene.scene.shapes()]
+        slot_of = {f"obj{k}": k for k in range(len(scene.shape_ptrs))}
+        self._slot_lookup = np.array([slot_of.get(n, OTHER) for n in names], np.int64)
+
+    def cast(self, origins: np.ndarray, dirs: np.ndarray):
+        """First hits of rays (N, 3), (N, 3) (unit directions).
+
+        Returns shape index (N,) (object slot k, OTHER for any other surface, MISS), distance t (N,)
+        (inf on a miss), hit points (N, 3) and primitive (face) indices (N,).
+        """
+        mi, dr = self.mi, self.scene.dr
+        if len(dirs) == 0:
+            return np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 3)), np.zeros(0, np.int64)
+        o = np.broadcast_to(origins, dirs.shape)
+        ray = mi.Ray3f(mi.Point3f(np.ascontiguousarray(o.T, np.float32)),
+                       mi.Vector3f(np.ascontiguousarray(dirs.T, np.float32)))
+        hit = self.scene.scene.ray_intersect_preliminary(ray, coherent=False)
+        dr.eval(hit.t, hit.prim_index, hit.shape_index)
+        t = np.asarray(hit.t, np.float64)
+        valid = np.isfinite(t)
+        shape_index = np.asarray(hit.shape_index, np.int64)
+        index = np.full(len(t), MISS, np.int64)
+        index[valid] = self._slot_lookup[shape_index[valid]]
+        t = np.where(valid, t, np.inf)
+        points = o + dirs * np.where(valid, t, 0.0)[:, None]
+        return index, t, points, np.asarray(hit.prim_index, np.int64)
+
+    def cast_until(self, origins: np.ndarray, dirs: np.ndarray, accept, max_hops: int = 32):
+        """Follow rays through surfaces until `accept(shape_index)` holds or they miss.
+
+        Returns (accepted shape index or MISS (N,), distance from the original origin (N,),
+        points (N, 3), prim (N,)).
+        """
+        n = len(dirs)
+        origins = np.array(np.broadcast_to(origins, dirs.shape), np.float64)
+        found = np.full(n, MISS, np.int64)
+        dist = np.full(n, np.inf)
+        points = np.zeros((n, 3))
+        prims = np.zeros(n, np.int64)
+        travelled = np.zeros(n)
+        active = np.arange(n)
+        for _ in range(max_hops):
+            if len(active) == 0:
+                break
+            index, t, p, prim = self.cast(origins[active], dirs[active])
+            hit = index != MISS
+            ok = hit & accept(index)
+            sel = active[ok]
+            found[sel], dist[sel], points[sel], prims[sel] = index[ok], travelled[active][ok] + t[ok], p[ok], prim[ok]
+            go = hit & ~ok
+            nxt = active[go]
+            travelled[nxt] += t[go] + STEP
+            origins[nxt] = p[go] + STEP * dirs[nxt]
+            active = nxt
+        return found, dist, points, prims
+
+
+def view_truth(caster: RayCaster, objects: tuple[PlacedObject, ...], intrinsics: Intrinsics,
+               T_world_camera: np.ndarray) -> ViewTruth:
+    """All ground-truth maps of one view of the loaded scene."""
+    w, h = intrinsics.width, intrinsics.height
+    eye, dirs, z_per_t = pixel_rays(intrinsics, T_world_camera)
+    index, t, points, prims = caster.cast(eye, dirs)
+    mask = np.where(index >= 0, index + 1, 0).astype(np.uint8)
+    depth = np.where(np.isfinite(t), t * z_per_t, 0.0).astype(np.float32)
+
+    is_object = np.where(index >= 0)[0]
+    bg = np.zeros(h * w, np.float32)
+    bg_index = np.where(index == OTHER)[0]
+    bg[bg_index] = depth[bg_index]
+    if len(is_object):
+        found, dist, _, _ = caster.cast_until(eye, dirs[is_object], lambda i: i == OTHER)
+        bg[is_object] = np.where(found == OTHER, dist * z_per_t[is_object], 0.0)
+
+    front = np.zeros((h * w, 3), np.float32)
+    back = np.zeros((h * w, 3), np.float32)
+    truths = []
+    T_camera_world = np.linalg.inv(T_world_camera)
+    for k, obj in enumerate(objects):
+        T_obj_world = np.linalg.inv(obj.T_world_object)
+        to_nocs = lambda p: obj.asset.to_nocs(p @ T_obj_world[:3, :3].T + T_obj_world[:3, 3])  # noqa: E731
+        pix = np.where(index == k)[0]
+        front[pix] = to_nocs(points[pix])
+        handle = obj.asset.part_labels.astype(bool)
+        handle_hit = bool(handle[prims[pix]].any()) if len(pix) else False
+        if len(pix):
+            radius = 0.5 * obj.asset.nocs_scale
+            start = eye + dirs[pix] * (t[pix] + 2 * radius + 0.01)[:, None]
+            found, _, p_back, prim_back = caster.cast_until(start, -dirs[pix], lambda i, k=k: i == k)
+            ok = found == k
+            back[pix[ok]] = to_nocs(p_back[ok])
+            handle_hit = handle_hit or bool(handle[prim_back[ok]].any())
+        truths.append(ObjectTruth(len(pix), _amodal_pixels(caster, obj, k, intrinsics, T_world_camera,
+                                                           T_camera_world, eye, dirs), handle_hit))
+    return ViewTruth(mask.reshape(h, w), depth.reshape(h, w), bg.reshape(h, w),
+                     front.reshape(h, w, 3), back.reshape(h, w, 3), truths)
+
+
+def _amodal_pixels(caster, obj, k, intrinsics, T_world_camera, T_camera_world, eye, dirs) -> int:
+    """Pixels (inside the image) whose ray meets object k, ignoring occluders."""
+    ext = obj.asset.extents
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * ext / 2
+    world = corners @ obj.T_world_object[:3, :3].T + obj.T_world_object[:3, 3]
+    if np.any((world - T_world_camera[:3, 3]) @ T_world_camera[:3, 2] <= 0):
+        return 0
+    uv = project(intrinsics.K, T_camera_world, world)
+    u0, v0 = np.floor(uv.min(0)).astype(int)
+    u1, v1 = np.ceil(uv.max(0)).astype(int)
+    u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, intrinsics.width - 1), min(v1, intrinsics.height - 1)
+    if u1 < u0 or v1 < v0:
+        return 0
+    vv, uu = np.mgrid[v0:v1 + 1, u0:u1 + 1]
+    sel = (vv * intrinsics.width + uu).ravel()
+    found, _, _, _ = caster.cast_until(eye, dirs[sel], lambda i: i == k)
+    return int((found == k).sum())

@@ -1,0 +1,230 @@
+"""A persistent Mitsuba scene with a fixed structure, re-posed per scene through parameters.
+
+The scene holds a table, a backdrop wall, an environment map, `max_lights` area lights, an IR dot
+projector and `max_objects` glass mesh slots; a new `SceneSpec` only changes parameter values
+(mesh buffers, textures, transforms, radiances) so Mitsuba reuses its compiled kernels. Unused
+object slots hold a tiny triangle far below the table, unused lights are black.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from envs.backend import BackendChoice, activate, select_backend
+from envs.camera import CV_TO_MITSUBA, StereoRig
+from envs.scene import GlassMaterial, SceneSpec
+from envs.textures import TextureSpec, dot_pattern, make_texture, srgb_to_linear
+
+HIDDEN_Z = -50.0
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """Structure and quality of the Mitsuba scene (fixed for the scene's lifetime)."""
+
+    width: int = 640
+    height: int = 480
+    spp: int = 32
+    """Samples per pixel for the RGB views."""
+    ir_spp: int = 8
+    """Samples per pixel for the IR views."""
+    max_depth: int = 16
+    """Path length limit; thick glass needs many interfaces."""
+    max_objects: int = 8
+    max_lights: int = 2
+    texture_size: int = 512
+    envmap_size: tuple[int, int] = (512, 256)
+    rough_glass: bool = False
+    """Use rough dielectric glass (per-object alpha from the material)."""
+    opaque: bool = False
+    """Render the objects as grey diffuse solids instead of glass (the "opaque twin")."""
+    opaque_albedo: float = 0.5
+    projector_power: float = 6.0
+    """Irradiance scale of the IR dot projector."""
+    ir_ambient: float = 0.04
+    """Fraction of the visible lighting that reaches the IR cameras."""
+    pattern_seed: int = 0
+    """Seed of the projector's dot pattern (fixed per device, like a real projector)."""
+
+
+def _normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted unit vertex normals (V, 3)."""
+    tri = vertices[faces]
+    face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n = np.zeros_like(vertices)
+    for k in range(3):
+        np.add.at(n, faces[:, k], face_n)
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+
+
+def _rectangle_to_world(centre, x_axis, y_axis, half_x: float, half_y: float) -> np.ndarray:
+    """(4, 4) transform placing Mitsuba's [-1,1]^2 rectangle (normal +z) in the world."""
+    x, y = np.asarray(x_axis, float), np.asarray(y_axis, float)
+    x, y = x / np.linalg.norm(x), y / np.linalg.norm(y)
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x * half_x, y * half_y, np.cross(x, y), centre
+    return T
+
+
+class MitsubaScene:
+    """The scene and its parameter handles; `load(spec)` re-poses it, `render(view, ...)` renders."""
+
+    def __init__(self, config: RenderConfig = RenderConfig(), backend: BackendChoice | str | None = None):
+        self.config = config
+        self.backend = backend if isinstance(backend, BackendChoice) else select_backend(backend)
+        self.mi = activate(self.backend)
+        import drjit
+
+        self.dr = drjit
+        self._build()
+        self.spec: SceneSpec | None = None
+
+    # -- construction -----------------------------------------------------------------
+    def _bitmap(self, image: np.ndarray):
+        return self.mi.Bitmap(np.ascontiguousarray(image, dtype=np.float32))
+
+    def _object_bsdf(self):
+        c = self.config
+        if c.opaque:
+            return {"type": "diffuse", "reflectance": {"type": "rgb", "value": [c.opaque_albedo] * 3}}
+        kind = "roughdielectric" if c.rough_glass else "dielectric"
+        bsdf = {"type": kind, "int_ior": 1.5, "specular_transmittance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
+        if c.rough_glass:
+            bsdf["alpha"] = 0.01
+        return bsdf
+
+    def _build(self) -> None:
+        mi, c = self.mi, self.config
+        tex = np.full((c.texture_size, c.texture_size, 3), 0.5, np.float32)
+        env_w, env_h = c.envmap_size
+        d = {
+            "type": "scene",
+            "integrator": {"type": "path", "max_depth": c.max_depth},
+            "sensor": {"type": "perspective", "fov_axis": "x", "fov": 60.0, "near_clip": 0.01, "far_clip": 100.0,
+                       "film": {"type": "hdrfilm", "width": c.width, "height": c.height,
+                                "rfilter": {"type": "box"}, "pixel_format": "rgb"},
+                       "sampler": {"type": "independent", "sample_count": c.spp}},
+            "table": {"type": "rectangle", "to_world": mi.ScalarTransform4f().scale([1.5, 1.5, 1.0]),
+                      "bsdf": {"type": "diffuse", "reflectance": {"type": "bitmap", "bitmap": self._bitmap(tex)}}},
+            "backdrop": {"type": "rectangle",
+                         "bsdf": {"type": "diffuse", "reflectance": {"type": "bitmap", "bitmap": self._bitmap(tex)}}},
+            "envmap": {"type": "envmap", "bitmap": self._bitmap(np.full((env_h, env_w, 3), 0.5, np.float32))},
+            "projector": {"type": "projector", "scale": 0.0, "fov": 70.0,
+                          "irradiance": {"type": "bitmap", "raw": True,
+                                         "bitmap": self._bitmap(np.repeat(dot_pattern(c.pattern_seed)[..., None], 3, 2))}},
+        }
+        for k in range(c.max_lights):
+            d[f"light{k}"] = {"type": "rectangle", "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [0.0] * 3}}}
+        self._meshes = []
+        for k in range(c.max_objects):
+            props = mi.Properties()
+            props["bsdf"] = mi.load_dict(self._object_bsdf())
+            mesh = mi.Mesh(f"obj{k}", 3, 1, has_vertex_normals=True, props=props)
+            d[f"obj{k}"] = mesh
+            self._meshes.append(mesh)
+        self.scene = mi.load_dict(d)
+        self.params = mi.traverse(self.scene)
+        self.shape_ptrs = [mi.ShapePtr(m) for m in self._meshes]
+        for k in range(c.max_objects):
+            self._set_mesh(k, None)
+        self.params.update()
+
+    # -- per-scene parameters -----------------------------------------------------------
+    def _set_mesh(self, k: int, vertices_faces: tuple[np.ndarray, np.ndarray] | None) -> None:
+        mi, p = self.mi, self.params
+        if vertices_faces is None:
+            v = np.array([[0, 0, HIDDEN_Z], [1e-4, 0, HIDDEN_Z], [0, 1e-4, HIDDEN_Z]], np.float64)
+            f = np.array([[0, 1, 2]], np.int64)
+        else:
+            v, f = vertices_faces
+        p[f"obj{k}.vertex_positions"] = mi.Float(np.ascontiguousarray(v, np.float32).ravel())
+        p[f"obj{k}.vertex_normals"] = mi.Float(np.ascontiguousarray(_normals(v, f), np.float32).ravel())
+        p[f"obj{k}.faces"] = mi.UInt32(np.ascontiguousarray(f, np.uint32).ravel())
+
+    def _set_material(self, k: int, material: GlassMaterial) -> None:
+        if self.config.opaque:
+            return
+        p = self.params
+        p[f"obj{k}.bsdf.eta"] = float(material.ior)
+        p[f"obj{k}.bsdf.specular_transmittance.value"] = self.mi.Color3f(*material.tint)
+        if self.config.rough_glass:
+            p[f"obj{k}.bsdf.alpha.value"] = float(max(material.roughness, 1e-3))
+
+    def _set_texture(self, key: str, spec: TextureSpec, shape: tuple[int, int]) -> None:
+        img = make_texture(spec, shape[0])
+        if shape[0] != shape[1]:
+            import cv2
+            img = cv2.resize(img, shape, interpolation=cv2.INTER_AREA)
+        self.params[key] = self.mi.TensorXf(srgb_to_linear(img))
+
+    def load(self, spec: SceneSpec) -> None:
+        """Re-pose the scene for `spec` (objects, textures, lights, backdrop)."""
+        c, p, mi = self.config, self.params, self.mi
+        if len(spec.objects) > c.max_objects:
+            raise ValueError(f"scene has {len(spec.objects)} objects; the renderer holds at most {c.max_objects}")
+        if len(spec.environment.lights) > c.max_lights:
+            raise ValueError(f"scene has {len(spec.environment.lights)} lights; at most {c.max_lights}")
+        for k in range(c.max_objects):
+            if k < len(spec.objects):
+                obj = spec.objects[k]
+                self._set_mesh(k, (obj.world_vertices(), obj.asset.faces))
+                self._set_material(k, obj.material)
+            else:
+                self._set_mesh(k, None)
+        env = spec.environment
+        self._set_texture("table.bsdf.reflectance.data", env.table, (c.texture_size, c.texture_size))
+        p["table.bsdf.reflectance.to_uv"] = mi.ScalarTransform3f().scale([1.5 * env.table_uv_scale] * 2)
+        self._set_texture("backdrop.bsdf.reflectance.data", env.backdrop, (c.texture_size, c.texture_size))
+        self._set_texture("envmap.data", env.envmap, c.envmap_size)
+        p["envmap.scale"] = env.envmap_scale
+        self._place_backdrop(spec.rig, env.backdrop_distance)
+        for k in range(c.max_lights):
+            if k < len(env.lights):
+                light = env.lights[k]
+                p[f"light{k}.to_world"] = mi.ScalarTransform4f(_rectangle_to_world(
+                    light.centre, (1, 0, 0), (0, -1, 0), light.size / 2, light.size / 2))
+                p[f"light{k}.emitter.radiance.value"] = mi.Color3f(*light.radiance)
+            else:
+                p[f"light{k}.to_world"] = mi.ScalarTransform4f(_rectangle_to_world((0, 0, HIDDEN_Z), (1, 0, 0), (0, -1, 0), 1e-3, 1e-3))
+                p[f"light{k}.emitter.radiance.value"] = mi.Color3f(0.0, 0.0, 0.0)
+        p["projector.to_world"] = mi.ScalarTransform4f(spec.rig.T_world_projector @ CV_TO_MITSUBA)
+        p["sensor.x_fov"] = spec.rig.intrinsics.fov_x_deg
+        p.update()
+        self._radiances = {k: env.lights[k].radiance for k in range(len(env.lights))}
+        self._envmap_scale = env.envmap_scale
+        self.spec = spec
+
+    def _place_backdrop(self, rig: StereoRig, distance: float) -> None:
+        eye = rig.T_world_left[:3, 3]
+        forward = rig.T_world_left[:3, 2].copy()
+        forward[2] = 0.0
+        forward /= max(np.linalg.norm(forward), 1e-9)
+        centre = np.array([forward[0] * distance, forward[1] * distance, 0.6])
+        centre[:2] += np.array([eye[0], eye[1]]) * 0.0
+        x_axis = np.cross(np.array([0.0, 0.0, 1.0]), -forward)
+        self.params["backdrop.to_world"] = self.mi.ScalarTransform4f(
+            _rectangle_to_world(centre, x_axis, (0, 0, 1), 2.0, 1.2))
+
+    # -- rendering ----------------------------------------------------------------------
+    def set_lighting(self, mode: str) -> None:
+        """"rgb": visible lights, projector off; "ir": projector on, visible light dimmed."""
+        if self.spec is None:
+            raise RuntimeError("load a SceneSpec before rendering")
+        c, p, mi = self.config, self.params, self.mi
+        ambient = c.ir_ambient if mode == "ir" else 1.0
+        if mode not in ("rgb", "ir"):
+            raise ValueError(f"unknown lighting mode {mode!r}")
+        for k, radiance in self._radiances.items():
+            p[f"light{k}.emitter.radiance.value"] = mi.Color3f(*(float(ambient * r) for r in radiance))
+        p["envmap.scale"] = ambient * self._envmap_scale
+        p["projector.scale"] = c.projector_power if mode == "ir" else 0.0
+        p.update()
+
+    def render(self, T_world_camera: np.ndarray, spp: int, seed: int) -> np.ndarray:
+        """(H, W, 3) float32 linear radiance seen from the OpenCV pose `T_world_camera`."""
+        mi, p = self.mi, self.params
+        p["sensor.to_world"] = mi.ScalarTransform4f(np.asarray(T_world_camera, float) @ CV_TO_MITSUBA)
+        p.update()
+        image = mi.render(self.scene, spp=spp, seed=seed)
+        return np.asarray(image, dtype=np.float32)

@@ -1,0 +1,113 @@
+"""The stereo renderer: refractive RGB pair, depth sensor, and exact ground-truth maps of a scene.
+
+    renderer = StereoRenderer(RenderConfig(width=640, height=480), sensor="active_stereo")
+    out = renderer.render(spec)          # spec: envs.scene.SceneSpec
+    out.left_rgb, out.right_rgb, out.depth, out.left.front_nocs, out.right.instance_mask, ...
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from envs.gt_maps import RayCaster, ViewTruth, view_truth
+from envs.mitsuba_scene import MitsubaScene, RenderConfig
+from envs.scene import SceneSpec
+from envs.sensors import check_sensor
+from envs.sensors.active_stereo import (ActiveStereoConfig, disparity_to_depth, ir_exposure, ir_to_uint8,
+                                        sgbm_disparity)
+from envs.sensors.heuristic import HeuristicConfig, heuristic_depth
+from envs.textures import linear_to_srgb8
+
+
+@dataclass
+class RenderOutput:
+    """Everything rendered for one scene. Images are (H, W[, 3]); depths in metres, 0 = none."""
+
+    left_rgb: np.ndarray
+    right_rgb: np.ndarray
+    left: ViewTruth
+    right: ViewTruth
+    depth: np.ndarray
+    """Sensor depth registered to the left camera (zeros for sensor "none")."""
+    ir_left: np.ndarray | None = None
+    ir_right: np.ndarray | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+    """Wall seconds per stage."""
+
+
+def exposure_gain(linear: np.ndarray, key: float = 0.18) -> float:
+    """Auto-exposure: the gain that maps the image's log-average luminance to `key`."""
+    lum = linear @ np.array([0.2126, 0.7152, 0.0722], np.float32)
+    return float(np.clip(key / np.exp(np.log(lum + 1e-4).mean()), 0.05, 20.0))
+
+
+class StereoRenderer:
+    """Renders `SceneSpec`s with one persistent Mitsuba scene (kernels compile once)."""
+
+    def __init__(self, config: RenderConfig = RenderConfig(), sensor: str = "active_stereo",
+                 backend: str | None = None, stereo: ActiveStereoConfig = ActiveStereoConfig(),
+                 heuristic: HeuristicConfig = HeuristicConfig()):
+        self.config = config
+        self.sensor = check_sensor(sensor)
+        self.stereo = stereo
+        self.heuristic = heuristic
+        self.scene = MitsubaScene(config, backend)
+        self.caster = RayCaster(self.scene)
+
+    @property
+    def backend(self) -> str:
+        return self.scene.backend.name
+
+    def render(self, spec: SceneSpec, nocs_maps: bool = True) -> RenderOutput:
+        """Render `spec`. Without `nocs_maps` the right view's NOCS maps are skipped (zeros)."""
+        c = self.config
+        intr = spec.rig.intrinsics
+        if (intr.width, intr.height) != (c.width, c.height):
+            raise ValueError(f"rig is {intr.width}x{intr.height} but the renderer was built for {c.width}x{c.height}")
+        timings: dict[str, float] = {}
+        clock = time.perf_counter()
+
+        def lap(name: str) -> None:
+            nonlocal clock
+            now = time.perf_counter()
+            timings[name] = now - clock
+            clock = now
+
+        seed = int(spec.seed) % (2**31)
+        self.scene.load(spec)
+        self.scene.set_lighting("rgb")
+        lap("load")
+        left_lin = self.scene.render(spec.rig.T_world_left, c.spp, seed)
+        lap("rgb_left")
+        right_lin = self.scene.render(spec.rig.T_world_right, c.spp, seed + 1)
+        lap("rgb_right")
+        gain = exposure_gain(left_lin)
+        left_rgb, right_rgb = linear_to_srgb8(left_lin * gain), linear_to_srgb8(right_lin * gain)
+
+        left = view_truth(self.caster, spec.objects, intr, spec.rig.T_world_left)
+        right = view_truth(self.caster, spec.objects, intr, spec.rig.T_world_right)
+        if not nocs_maps:
+            right.front_nocs[:] = 0
+            right.back_nocs[:] = 0
+        lap("gt_maps")
+
+        rng = np.random.default_rng(seed)
+        out = RenderOutput(left_rgb, right_rgb, left, right, np.zeros((c.height, c.width), np.float32))
+        if self.sensor == "active_stereo":
+            self.scene.set_lighting("ir")
+            ir_l = self.scene.render(spec.rig.pose("ir_left"), c.ir_spp, seed + 2)
+            ir_r = self.scene.render(spec.rig.pose("ir_right"), c.ir_spp, seed + 3)
+            ir_gain = ir_exposure(ir_l, self.stereo)
+            out.ir_left = ir_to_uint8(ir_l, ir_gain, rng, self.stereo)
+            out.ir_right = ir_to_uint8(ir_r, ir_gain, rng, self.stereo)
+            lap("ir_render")
+            disparity = sgbm_disparity(out.ir_left, out.ir_right, self.stereo)
+            out.depth = disparity_to_depth(disparity, intr.fx, spec.rig.ir_baseline, self.stereo)
+            lap("ir_matching")
+        elif self.sensor == "heuristic":
+            out.depth = heuristic_depth(left.depth, left.background_depth, left.instance_mask, rng, self.heuristic)
+            lap("heuristic_depth")
+        out.timings = timings
+        return out
