@@ -59,35 +59,55 @@ class RayCaster:
     def __init__(self, scene: MitsubaScene):
         self.scene = scene
         self.mi = scene.mi
-        names = [shape.id() for shape in scene.scene.shapes()]
-        slot_of = {f"obj{k}": k for k in range(len(scene.shape_ptrs))}
-        self._slot_lookup = np.array([slot_of.get(n, OTHER) for n in names], np.int64)
+        slot_of = {f"obj{k}": k for k in range(scene.config.max_objects)}
+        self._scenes = {name: getattr(scene, attr) for name, attr in
+                        (("render", "scene"), ("objects", "object_scene"), ("environment", "environment_scene"))}
+        self._slot_lookup = {name: np.array([slot_of.get(shape.id(), OTHER) for shape in s.shapes()], np.int64)
+                             for name, s in self._scenes.items()}
 
-    def cast(self, origins: np.ndarray, dirs: np.ndarray):
-        """First hits of rays (N, 3), (N, 3) (unit directions).
+    def cast(self, origins: np.ndarray, dirs: np.ndarray, geometry: str = "render"):
+        """First hits of rays (N, 3), (N, 3) (unit directions) in one of the scene's geometries.
 
-        Returns shape index (N,) (object slot k, OTHER for any other surface, MISS), distance t (N,)
-        (inf on a miss), hit points (N, 3) and primitive (face) indices (N,).
+        `geometry`: "render" (everything), "objects" (object meshes only) or "environment"
+        (table and backdrop only). Returns shape index (N,) (object slot k, OTHER for any other
+        surface, MISS), distance t (N,) (inf on a miss), hit points (N, 3) and face indices (N,).
         """
         mi, dr = self.mi, self.scene.dr
         if len(dirs) == 0:
             return np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 3)), np.zeros(0, np.int64)
         o = np.broadcast_to(origins, dirs.shape)
+        if self.scene.backend.name == "scalar":
+            return self._cast_scalar(o, dirs, geometry)
         ray = mi.Ray3f(mi.Point3f(np.ascontiguousarray(o.T, np.float32)),
                        mi.Vector3f(np.ascontiguousarray(dirs.T, np.float32)))
-        hit = self.scene.scene.ray_intersect_preliminary(ray, coherent=False)
+        hit = self._scenes[geometry].ray_intersect_preliminary(ray, coherent=False)
         dr.eval(hit.t, hit.prim_index, hit.shape_index)
         t = np.asarray(hit.t, np.float64)
         valid = np.isfinite(t)
         shape_index = np.asarray(hit.shape_index, np.int64)
         index = np.full(len(t), MISS, np.int64)
-        index[valid] = self._slot_lookup[shape_index[valid]]
+        index[valid] = self._slot_lookup[geometry][shape_index[valid]]
         t = np.where(valid, t, np.inf)
         points = o + dirs * np.where(valid, t, 0.0)[:, None]
         return index, t, points, np.asarray(hit.prim_index, np.int64)
 
-    def cast_until(self, origins: np.ndarray, dirs: np.ndarray, accept, max_hops: int = 32):
-        """Follow rays through surfaces until `accept(shape_index)` holds or they miss.
+    def _cast_scalar(self, origins: np.ndarray, dirs: np.ndarray, geometry: str):
+        """`cast` for the scalar backend: one ray at a time (slow; the vectorised backends batch)."""
+        mi = self.mi
+        scene = self._scenes[geometry]
+        slot_of = {shape.id(): slot for shape, slot in zip(scene.shapes(), self._slot_lookup[geometry])}
+        n = len(dirs)
+        index, t, prim = np.full(n, MISS, np.int64), np.full(n, np.inf), np.zeros(n, np.int64)
+        for i in range(n):
+            hit = scene.ray_intersect_preliminary(mi.Ray3f(mi.Point3f(*origins[i]), mi.Vector3f(*dirs[i])))
+            if hit.is_valid():
+                index[i], t[i], prim[i] = slot_of[hit.shape.id()], float(hit.t), int(hit.prim_index)
+        points = origins + dirs * np.where(np.isfinite(t), t, 0.0)[:, None]
+        return index, t, points, prim
+
+    def cast_until(self, origins: np.ndarray, dirs: np.ndarray, accept, max_hops: int = 32,
+                   geometry: str = "objects"):
+        """Follow rays through surfaces of `geometry` until `accept(shape_index)` holds or they miss.
 
         Returns (accepted shape index or MISS (N,), distance from the original origin (N,),
         points (N, 3), prim (N,)).
@@ -103,7 +123,7 @@ class RayCaster:
         for _ in range(max_hops):
             if len(active) == 0:
                 break
-            index, t, p, prim = self.cast(origins[active], dirs[active])
+            index, t, p, prim = self.cast(origins[active], dirs[active], geometry)
             hit = index != MISS
             ok = hit & accept(index)
             sel = active[ok]
@@ -125,13 +145,8 @@ def view_truth(caster: RayCaster, objects: tuple[PlacedObject, ...], intrinsics:
     mask = np.where(index >= 0, index + 1, 0).astype(np.uint8)
     depth = np.where(np.isfinite(t), t * z_per_t, 0.0).astype(np.float32)
 
-    is_object = np.where(index >= 0)[0]
-    bg = np.zeros(h * w, np.float32)
-    bg_index = np.where(index == OTHER)[0]
-    bg[bg_index] = depth[bg_index]
-    if len(is_object):
-        found, dist, _, _ = caster.cast_until(eye, dirs[is_object], lambda i: i == OTHER)
-        bg[is_object] = np.where(found == OTHER, dist * z_per_t[is_object], 0.0)
+    bg_index, bg_t, _, _ = caster.cast(eye, dirs, "environment")
+    bg = np.where(bg_index != MISS, bg_t * z_per_t, 0.0).astype(np.float32)
 
     front = np.zeros((h * w, 3), np.float32)
     back = np.zeros((h * w, 3), np.float32)

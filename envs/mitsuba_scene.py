@@ -4,6 +4,10 @@ The scene holds a table, a backdrop wall, an environment map, `max_lights` area 
 projector and `max_objects` glass mesh slots; a new `SceneSpec` only changes parameter values
 (mesh buffers, textures, transforms, radiances) so Mitsuba reuses its compiled kernels. Unused
 object slots hold a tiny triangle far below the table, unused lights are black.
+
+Two geometry-only twins serve exact ground truth: `object_scene` holds just the object meshes
+and `environment_scene` just the table and backdrop, so rays can meet an object's surfaces
+without a coplanar table face (an object resting on it) hiding one of them, and vice versa.
 """
 from __future__ import annotations
 
@@ -46,6 +50,22 @@ class RenderConfig:
     """Fraction of the visible lighting that reaches the IR cameras."""
     pattern_seed: int = 0
     """Seed of the projector's dot pattern (fixed per device, like a real projector)."""
+
+
+def assign(params, key: str, value) -> None:
+    """`params[key] = value`, also for buffers that change size under the scalar variant (whose
+    no-op check compares old and new buffers element-wise and fails on a size change)."""
+    try:
+        params[key] = value
+    except RuntimeError as err:
+        if "incompatible input sizes" not in str(err):
+            raise
+        cur, value_type, node, _ = params.properties[key]
+        params.set_dirty(key)
+        if value_type is None:
+            params.set_property(cur, value)
+        else:
+            params.set_property(cur, value_type, value)
 
 
 def _normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -125,10 +145,16 @@ class MitsubaScene:
             self._meshes.append(mesh)
         self.scene = mi.load_dict(d)
         self.params = mi.traverse(self.scene)
-        self.shape_ptrs = [mi.ShapePtr(m) for m in self._meshes]
+        self.object_scene = mi.load_dict({"type": "scene", **{f"obj{k}": mi.Mesh(f"obj{k}", 3, 1)
+                                                               for k in range(c.max_objects)}})
+        self.object_params = mi.traverse(self.object_scene)
+        self.environment_scene = mi.load_dict({"type": "scene", "table": d["table"] | {"bsdf": {"type": "diffuse"}},
+                                               "backdrop": {"type": "rectangle"}})
+        self.environment_params = mi.traverse(self.environment_scene)
         for k in range(c.max_objects):
             self._set_mesh(k, None)
         self.params.update()
+        self.object_params.update()
 
     # -- per-scene parameters -----------------------------------------------------------
     def _set_mesh(self, k: int, vertices_faces: tuple[np.ndarray, np.ndarray] | None) -> None:
@@ -138,9 +164,14 @@ class MitsubaScene:
             f = np.array([[0, 1, 2]], np.int64)
         else:
             v, f = vertices_faces
-        p[f"obj{k}.vertex_positions"] = mi.Float(np.ascontiguousarray(v, np.float32).ravel())
-        p[f"obj{k}.vertex_normals"] = mi.Float(np.ascontiguousarray(_normals(v, f), np.float32).ravel())
-        p[f"obj{k}.faces"] = mi.UInt32(np.ascontiguousarray(f, np.uint32).ravel())
+        buffer = lambda key, a: type(p[key])(np.ascontiguousarray(a).ravel())  # noqa: E731 (variant's array type)
+        positions = buffer(f"obj{k}.vertex_positions", v.astype(np.float32))
+        faces = buffer(f"obj{k}.faces", f.astype(np.uint32))
+        assign(p, f"obj{k}.vertex_positions", positions)
+        assign(p, f"obj{k}.vertex_normals", buffer(f"obj{k}.vertex_normals", _normals(v, f).astype(np.float32)))
+        assign(p, f"obj{k}.faces", faces)
+        assign(self.object_params, f"obj{k}.vertex_positions", positions)
+        assign(self.object_params, f"obj{k}.faces", faces)
 
     def _set_material(self, k: int, material: GlassMaterial) -> None:
         if self.config.opaque:
@@ -156,7 +187,10 @@ class MitsubaScene:
         if shape[0] != shape[1]:
             import cv2
             img = cv2.resize(img, shape, interpolation=cv2.INTER_AREA)
-        self.params[key] = self.mi.TensorXf(srgb_to_linear(img))
+        img = srgb_to_linear(img)
+        if key == "envmap.data":  # the envmap stores its bitmap with one wrapped column each side
+            img = np.concatenate([img[:, -1:], img, img[:, :1]], axis=1)
+        assign(self.params, key, self.mi.TensorXf(np.ascontiguousarray(img)))
 
     def load(self, spec: SceneSpec) -> None:
         """Re-pose the scene for `spec` (objects, textures, lights, backdrop)."""
@@ -191,20 +225,22 @@ class MitsubaScene:
         p["projector.to_world"] = mi.ScalarTransform4f(spec.rig.T_world_projector @ CV_TO_MITSUBA)
         p["sensor.x_fov"] = spec.rig.intrinsics.fov_x_deg
         p.update()
+        self.object_params.update()
+        self.environment_params.update()
         self._radiances = {k: env.lights[k].radiance for k in range(len(env.lights))}
         self._envmap_scale = env.envmap_scale
         self.spec = spec
 
     def _place_backdrop(self, rig: StereoRig, distance: float) -> None:
-        eye = rig.T_world_left[:3, 3]
+        """A wall `distance` behind the table centre as seen from the camera, facing it."""
         forward = rig.T_world_left[:3, 2].copy()
         forward[2] = 0.0
         forward /= max(np.linalg.norm(forward), 1e-9)
         centre = np.array([forward[0] * distance, forward[1] * distance, 0.6])
-        centre[:2] += np.array([eye[0], eye[1]]) * 0.0
         x_axis = np.cross(np.array([0.0, 0.0, 1.0]), -forward)
-        self.params["backdrop.to_world"] = self.mi.ScalarTransform4f(
-            _rectangle_to_world(centre, x_axis, (0, 0, 1), 2.0, 1.2))
+        to_world = self.mi.ScalarTransform4f(_rectangle_to_world(centre, x_axis, (0, 0, 1), 2.0, 1.2))
+        self.params["backdrop.to_world"] = to_world
+        self.environment_params["backdrop.to_world"] = to_world
 
     # -- rendering ----------------------------------------------------------------------
     def set_lighting(self, mode: str) -> None:
@@ -219,6 +255,8 @@ class MitsubaScene:
             p[f"light{k}.emitter.radiance.value"] = mi.Color3f(*(float(ambient * r) for r in radiance))
         p["envmap.scale"] = ambient * self._envmap_scale
         p["projector.scale"] = c.projector_power if mode == "ir" else 0.0
+        # Emitter sampling: no light samples wasted on the dark projector in RGB, most on it in IR.
+        p["projector.sampling_weight"] = 4.0 * c.max_lights if mode == "ir" else 0.0
         p.update()
 
     def render(self, T_world_camera: np.ndarray, spp: int, seed: int) -> np.ndarray:

@@ -1,0 +1,157 @@
+import numpy as np
+import pytest
+
+from envs.camera import project
+from envs.gt_maps import MISS
+from envs.mitsuba_scene import RenderConfig
+from envs.renderer import StereoRenderer
+from tests.envs.render_fixtures import small_rig, standing, three_object_scene
+
+W, H = 96, 72
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return StereoRenderer(RenderConfig(width=W, height=H, spp=4, ir_spp=2, max_objects=4), sensor="active_stereo")
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return three_object_scene(small_rig(W, H), seed=5)
+
+
+@pytest.fixture(scope="module")
+def output(renderer, scene):
+    return renderer.render(scene)
+
+
+def _object_points(view, obj, k):
+    vv, uu = np.nonzero(view.instance_mask == k + 1)
+    return vv, uu, view.front_nocs[vv, uu], view.back_nocs[vv, uu]
+
+
+def test_front_nocs_reprojects_onto_its_pixel(output, scene):
+    rig = scene.rig
+    for view, T_wc in ((output.left, rig.T_world_left), (output.right, rig.T_world_right)):
+        errors = []
+        for k, obj in enumerate(scene.objects):
+            vv, uu, front, _ = _object_points(view, obj, k)
+            assert len(vv) > 20
+            world = ((front - 0.5) * obj.asset.nocs_scale) @ obj.T_world_object[:3, :3].T + obj.T_world_object[:3, 3]
+            uv = project(rig.intrinsics.K, np.linalg.inv(T_wc), world)
+            errors.append(np.linalg.norm(uv - np.stack([uu, vv], 1), axis=1))
+        assert np.median(np.concatenate(errors)) < 0.5
+
+
+def _hit_count(renderer, scene, k, pixels):
+    """Number of intersections of each left pixel ray with object k (occluders passed through)."""
+    from envs.camera import pixel_rays
+
+    eye, dirs, _ = pixel_rays(scene.rig.intrinsics, scene.rig.T_world_left)
+    origins = np.broadcast_to(eye, (len(pixels), 3)).copy()
+    d = dirs[pixels]
+    count = np.zeros(len(pixels), int)
+    active = np.arange(len(pixels))
+    for _ in range(40):
+        found, dist, points, _ = renderer.caster.cast_until(origins[active], d[active], lambda i: i == k)
+        hit = found == k
+        count[active[hit]] += 1
+        origins[active[hit]] = points[hit] + 2e-5 * d[active[hit]]
+        active = active[hit]
+        if not len(active):
+            break
+    return count
+
+
+def test_back_map_is_the_far_side_and_differs_where_the_ray_crosses_more_walls(renderer, scene, output):
+    view = output.left
+    for k, obj in enumerate(scene.objects):
+        vv, uu, front, back = _object_points(view, obj, k)
+        assert np.all(back > 0)
+        gap = np.linalg.norm(front - back, axis=1) * obj.asset.nocs_scale
+        hits = _hit_count(renderer, scene, k, vv * W + uu)
+        # Closed solid: every entry has an exit (grazing rays at the silhouette may count one).
+        assert np.mean(hits % 2 == 0) > 0.9
+        one_pair, more = hits == 2, hits >= 4
+        assert more.sum() > 10
+        # One surface pair: front and back are entry and exit of one wall (or a solid part).
+        if one_pair.any():
+            assert np.median(gap[one_pair]) < 0.02
+        assert np.median(gap[more]) > 0.02
+        assert np.median(gap[more]) > 3 * np.median(gap[one_pair]) if one_pair.sum() > 5 else True
+
+
+def test_mask_depth_and_nocs_agree(scene, output):
+    rig = scene.rig
+    view = output.left
+    T_cw = np.linalg.inv(rig.T_world_left)
+    outside = view.instance_mask == 0
+    assert np.all(view.front_nocs[outside] == 0) and np.all(view.back_nocs[outside] == 0)
+    for k, obj in enumerate(scene.objects):
+        vv, uu, front, _ = _object_points(view, obj, k)
+        assert front.min() >= -1e-6 and front.max() <= 1 + 1e-6
+        world = ((front - 0.5) * obj.asset.nocs_scale) @ obj.T_world_object[:3, :3].T + obj.T_world_object[:3, 3]
+        z = world @ T_cw[:3, :3].T[:, 2] + T_cw[2, 3]
+        np.testing.assert_allclose(view.depth[vv, uu], z, atol=1e-4)
+    assert np.all(view.depth > 0)  # the table and backdrop fill the frame
+    assert np.all(view.background_depth[~outside] > view.depth[~outside])
+
+
+def test_visibility_and_handle(scene, output):
+    for truth in output.left.objects:
+        assert 0 < truth.visible_fraction <= 1
+    assert output.left.objects[2].handle_visible  # the mug, whole in view
+    assert not output.left.objects[0].handle_visible and not output.left.objects[1].handle_visible
+
+
+def _handle_outside_position(rig):
+    """An x position on the table where the mug's body is in view and its whole handle is not."""
+    for x in np.arange(0.15, 0.45, 0.005):
+        mug = standing("mug", 2, float(x), 0.0, 0.0)  # yaw 0: the handle points along world +x
+        world = mug.world_vertices()
+        u = project(rig.intrinsics.K, np.linalg.inv(rig.T_world_left), world)[:, 0]
+        handle = np.zeros(len(world), bool)
+        handle[mug.asset.faces[mug.asset.part_labels == 1].ravel()] = True
+        if u[handle].min() > W + 1 and (u[~handle] < W - 3).sum() > 50:
+            return mug
+    raise AssertionError("no such position")
+
+
+def test_mug_with_its_handle_out_of_frame_has_no_visible_handle(renderer):
+    from envs.scene import SceneSpec
+
+    rig = small_rig(W, H)
+    env = three_object_scene(rig).environment
+    mug = _handle_outside_position(rig)
+    truth = renderer.render(SceneSpec((mug,), rig, env, seed=1)).left.objects[0]
+    assert truth.pixels > 0 and not truth.handle_visible
+    turned = standing("mug", 2, float(mug.T_world_object[0, 3]) - 0.05, 0.0, np.pi)
+    assert renderer.render(SceneSpec((turned,), rig, env, seed=1)).left.objects[0].handle_visible
+
+
+def test_same_seed_gives_identical_images(renderer, scene, output):
+    again = renderer.render(scene)
+    assert np.array_equal(again.left_rgb, output.left_rgb)
+    assert np.array_equal(again.right_rgb, output.right_rgb)
+    assert np.array_equal(again.ir_left, output.ir_left)
+    assert np.array_equal(again.depth, output.depth)
+    from dataclasses import replace
+
+    other = renderer.render(replace(scene, seed=scene.seed + 1))
+    assert not np.array_equal(other.left_rgb, output.left_rgb)
+
+
+def test_right_view_is_the_left_shifted_by_the_baseline(scene, output):
+    ys_l = np.nonzero(output.left.instance_mask == 2)
+    ys_r = np.nonzero(output.right.instance_mask == 2)
+    # Same rows (rectified), objects move left in the right image.
+    assert abs(np.median(ys_l[0]) - np.median(ys_r[0])) <= 1
+    assert np.median(ys_r[1]) < np.median(ys_l[1])
+
+
+def test_output_types(output):
+    assert output.left_rgb.shape == (H, W, 3) and output.left_rgb.dtype == np.uint8
+    assert output.depth.shape == (H, W) and output.depth.dtype == np.float32
+    assert output.ir_left.dtype == np.uint8 and output.ir_left.shape == (H, W)
+    assert output.left.instance_mask.dtype == np.uint8
+    assert MISS == -1
