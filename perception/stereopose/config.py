@@ -1,0 +1,277 @@
+"""StereoPose configuration: dataclasses with one docstring per field, JSON round-trip, presets.
+
+    cfg = get_config("cpu")                       # or "paper"
+    cfg = apply_overrides(cfg, ["model.back_view=false", "train.lr=3e-4"])
+    same = StereoPoseConfig.from_json(cfg.to_json())
+
+The three ablation switches of the paper are `model.back_view` (A), `model.parallax_attention`
+(B) and `loss.epipolar` (C).
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import typing
+from dataclasses import dataclass, field
+
+
+@dataclass
+class ModelConfig:
+    """Network shape (backbone, parallax attention, prior-deformation head)."""
+
+    crop_size: int = 224
+    """Side S of the square input crops in pixels (the paper resizes crops to 224)."""
+    backbone_width: int = 64
+    """Channels of the ResNet-18 stem and first stage; stages use w, 2w, 4w, 8w (paper 64)."""
+    backbone_stride: int = 8
+    """Output stride of the ResNet (8, 16 or 32); below 32 the last stages are dilated (PSPNet)."""
+    psp_bins: tuple[int, ...] = (1, 2, 3, 6)
+    """Pyramid pooling grid sizes of the PSP module."""
+    psp_channels: int = 1024
+    """Channels after the PSP bottleneck (SPD's PSPNet: 1024)."""
+    decoder_channels: tuple[int, ...] = (256, 64)
+    """Channels of the decoder stages; each is [x2 upsampling while the stride is above
+    `feature_stride`], 3x3 conv, BN, ReLU. Needs >= log2(backbone_stride / feature_stride) stages."""
+    feature_stride: int = 4
+    """Stride of the per-pixel feature map (1/4 or 1/8 of the crop)."""
+    feature_channels: int = 32
+    """Channels C of the per-pixel features (SPD's PSPNet head: 32)."""
+    parallax_attention: bool = True
+    """Ablation B when False: no cross-view fusion; each view keeps its own features."""
+    attention_channels: int = 32
+    """Channels of the query/key 1x1 convolutions of the parallax attention."""
+    attention_normalise: bool = True
+    """Divide the row-whitened queries/keys by their per-row std (after the row-mean subtraction)."""
+    valid_mask: str = "soft"
+    """'soft' (iPASSR: tanh(5 * received mass)) or 'hard' (PASSRnet: received mass > threshold)."""
+    valid_threshold: float = 0.1
+    """Threshold on the received attention mass for the 'hard' valid mask."""
+    n_prior_points: int = 1024
+    """N: points of the category prior P (subsampled from 1024 by farthest-point sampling)."""
+    n_sample_points: int = 1024
+    """M: mask pixels sampled per view; NOCS is predicted for these."""
+    local_dim: int = 64
+    """Width of each instance local branch (pixel feature, positional); concatenated 2x (SPD 64)."""
+    global_dim: int = 1024
+    """Width of the instance and prior global features (SPD 1024)."""
+    head_hidden: tuple[int, int] = (512, 256)
+    """Hidden widths of the assignment and deformation heads (SPD 512, 256)."""
+    pos_frequencies: int = 4
+    """Fourier frequencies of the positional encoding of normalised crop coordinates."""
+    back_view: bool = True
+    """Ablation A when False: only front-view NOCS is predicted and supervised."""
+    deform_init_std: float = 1e-4
+    """Std of the normal init of the last deformation layer (SPD: near zero)."""
+
+
+@dataclass
+class LossConfig:
+    """Loss weights (paper: 0.01 / 5.0 / 1.0 / 1e-4 / 0.01) and loss parameters."""
+
+    epipolar: bool = True
+    """Ablation C when False: no epipolar term."""
+    w_epipolar: float = 0.01
+    """lambda_1, epipolar residual (pixels)."""
+    w_chamfer: float = 5.0
+    """lambda_2, chamfer distance (squared, mean per direction, as SPD's code)."""
+    w_nocs: float = 1.0
+    """lambda_3, NOCS L1 (front and back maps)."""
+    w_entropy: float = 1e-4
+    """lambda_4, entropy of the soft assignments."""
+    w_deform: float = 0.01
+    """lambda_5, mean deformation norm."""
+    epipolar_temperature: float = 1e-3
+    """tau of the soft NOCS correspondence softmax(-||m_l - m_r||^2 / tau) (NOCS units^2)."""
+    nocs_smooth_l1_beta: float = 0.0
+    """0 = plain L1 (paper); > 0 = smooth L1 with this threshold (SPD used 0.1)."""
+
+
+@dataclass
+class DataConfig:
+    """Loader settings: normalisation, augmentation, filtering, shuffling."""
+
+    rgb_mean: tuple[float, float, float] = (0.485, 0.456, 0.406)
+    """Per-channel mean subtracted from RGB in [0, 1]."""
+    rgb_std: tuple[float, float, float] = (0.229, 0.224, 0.225)
+    """Per-channel std dividing RGB in [0, 1]."""
+    jitter_brightness: float = 0.2
+    """Training colour jitter: brightness factor drawn from [1 - b, 1 + b] (same for both views)."""
+    jitter_contrast: float = 0.2
+    """Contrast factor range, as brightness."""
+    jitter_saturation: float = 0.2
+    """Saturation factor range, as brightness."""
+    jitter_noise: float = 0.01
+    """Std of independent per-pixel Gaussian noise added to RGB in [0, 1]."""
+    min_mask_pixels: int = 16
+    """Samples whose left or right mask has fewer pixels are skipped (and counted)."""
+    shards_in_memory: int = 2
+    """Shards decoded and mixed together by one loader worker (memory vs. shuffle quality)."""
+
+
+@dataclass
+class TrainConfig:
+    """Optimisation schedule."""
+
+    batch_size: int = 32
+    """Samples per step (SPD: 32)."""
+    lr: float = 1e-4
+    """Adam learning rate (SPD: 1e-4)."""
+    lr_milestones: tuple[float, ...] = (0.6, 0.85)
+    """Fractions of the total steps at which the learning rate is multiplied by `lr_gamma`."""
+    lr_gamma: float = 0.3
+    """Step-decay factor."""
+    steps: int = 60000
+    """Total optimisation steps (overridden by --steps / --epochs)."""
+    grad_clip: float = 10.0
+    """Max global gradient norm (0 = no clipping)."""
+    checkpoint_every: int = 1000
+    """Steps between checkpoints (and loss-curve plots)."""
+    log_every: int = 20
+    """Steps between loss-log lines (means over the interval)."""
+    val_every: int = 2000
+    """Steps between validation passes when --val-data is given."""
+    val_batches: int = 20
+    """Batches per validation pass."""
+    workers: int = 1
+    """DataLoader worker processes."""
+
+
+@dataclass
+class StereoPoseConfig:
+    """Everything that defines a StereoPose model and its training."""
+
+    name: str = "paper"
+    """Preset name the config started from."""
+    model: ModelConfig = field(default_factory=ModelConfig)
+    """Network shape and ablation switches A, B."""
+    loss: LossConfig = field(default_factory=LossConfig)
+    """Loss weights and ablation switch C."""
+    data: DataConfig = field(default_factory=DataConfig)
+    """Loader settings."""
+    train: TrainConfig = field(default_factory=TrainConfig)
+    """Optimisation schedule."""
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "StereoPoseConfig":
+        """Inverse of `to_dict`; unknown keys raise ValueError, missing keys take defaults."""
+        return _from_dict(cls, data, "config")
+
+    @classmethod
+    def from_json(cls, text: str) -> "StereoPoseConfig":
+        return cls.from_dict(json.loads(text))
+
+
+def _from_dict(cls, data: dict, where: str):
+    if not isinstance(data, dict):
+        raise ValueError(f"{where}: expected an object, got {type(data).__name__}")
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise ValueError(f"{where}: unknown field(s) {unknown}; known: {sorted(names)}")
+    values = {}
+    for name, value in data.items():
+        kind = hints[name]
+        if dataclasses.is_dataclass(kind):
+            values[name] = _from_dict(kind, value, f"{where}.{name}")
+        else:
+            values[name] = _coerce(kind, value, f"{where}.{name}")
+    return cls(**values)
+
+
+def _coerce(kind, value, where: str):
+    origin = typing.get_origin(kind)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{where}: expected a list, got {value!r}")
+        args = typing.get_args(kind)
+        item = args[0]
+        return tuple(_coerce(item, v, where) for v in value)
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise ValueError(f"{where}: expected true/false, got {value!r}")
+        return value
+    if kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{where}: expected an integer, got {value!r}")
+        return value
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{where}: expected a number, got {value!r}")
+        return float(value)
+    if kind is str:
+        if not isinstance(value, str):
+            raise ValueError(f"{where}: expected a string, got {value!r}")
+        return value
+    raise TypeError(f"{where}: unsupported field type {kind}")
+
+
+def paper_config() -> StereoPoseConfig:
+    """The published setting: 224 px crops, ResNet-18 width 64, M = N = 1024 (for a GPU)."""
+    return StereoPoseConfig(name="paper")
+
+
+def cpu_config() -> StereoPoseConfig:
+    """The shipped default, sized to train on 2 CPU cores in about an hour (see the report)."""
+    model = ModelConfig(crop_size=96, backbone_width=24, backbone_stride=16, psp_channels=192,
+                        decoder_channels=(96, 48), feature_stride=4, feature_channels=32,
+                        attention_channels=32, n_prior_points=256, n_sample_points=256,
+                        local_dim=32, global_dim=256, head_hidden=(256, 128))
+    train = TrainConfig(batch_size=16, lr=1e-3, lr_milestones=(0.6, 0.85), lr_gamma=0.3,
+                        steps=3000, checkpoint_every=250, log_every=10, val_every=500, val_batches=10)
+    return StereoPoseConfig(name="cpu", model=model, train=train)
+
+
+PRESETS = {"paper": paper_config, "cpu": cpu_config}
+
+
+def get_config(name: str) -> StereoPoseConfig:
+    """A fresh preset by name ('paper', 'cpu')."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown config {name!r}; expected one of {', '.join(PRESETS)}")
+    return PRESETS[name]()
+
+
+def apply_overrides(config: StereoPoseConfig, overrides: list[str]) -> StereoPoseConfig:
+    """A copy of `config` with 'section.field=JSON' overrides applied (e.g. 'train.lr=3e-4')."""
+    data = config.to_dict()
+    for item in overrides:
+        key, sep, raw = item.partition("=")
+        path = key.strip().split(".")
+        if not sep or len(path) != 2 or path[0] not in data or path[1] not in data[path[0]]:
+            raise ValueError(f"override {item!r} must be 'section.field=value' with an existing field")
+        try:
+            value = json.loads(raw)
+        except json.JSONDecodeError:
+            value = raw  # a bare string such as model.valid_mask=hard
+        data[path[0]][path[1]] = value
+    return StereoPoseConfig.from_dict(data)
+
+
+def validate_config(config: StereoPoseConfig) -> None:
+    """Raise ValueError when the model settings are inconsistent."""
+    m = config.model
+    if m.backbone_stride not in (8, 16, 32):
+        raise ValueError(f"model.backbone_stride must be 8, 16 or 32, got {m.backbone_stride}")
+    if m.feature_stride not in (1, 2, 4, 8, 16, 32) or m.feature_stride > m.backbone_stride:
+        raise ValueError(f"model.feature_stride must be a power of two <= backbone_stride, got {m.feature_stride}")
+    ups = (m.backbone_stride // m.feature_stride).bit_length() - 1
+    if len(m.decoder_channels) < ups:
+        raise ValueError(f"model.decoder_channels needs >= {ups} stages to go from stride "
+                         f"{m.backbone_stride} to {m.feature_stride}, got {len(m.decoder_channels)}")
+    if m.crop_size % m.backbone_stride:
+        raise ValueError(f"model.crop_size {m.crop_size} must be a multiple of backbone_stride {m.backbone_stride}")
+    if m.valid_mask not in ("soft", "hard"):
+        raise ValueError(f"model.valid_mask must be 'soft' or 'hard', got {m.valid_mask!r}")
+    if not 1 <= m.n_prior_points <= 1024:
+        raise ValueError(f"model.n_prior_points must be in [1, 1024], got {m.n_prior_points}")
+    if m.n_sample_points < 1:
+        raise ValueError(f"model.n_sample_points must be >= 1, got {m.n_sample_points}")
+    if config.loss.epipolar_temperature <= 0:
+        raise ValueError("loss.epipolar_temperature must be > 0")

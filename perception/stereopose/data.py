@@ -1,0 +1,149 @@
+"""Streaming loader over `stereopose-shards-v1` directories.
+
+    ds = ShardDataset("data/train", cfg, seed=0, shuffle=True, augment=True, repeat=True)
+    loader = make_loader(ds, batch_size=16, workers=1)
+    batch = next(iter(loader))          # dict of tensors, see `collate`
+
+Determinism: the shard order of epoch e comes from Generator(seed, e); the sample order inside a
+group of shards from Generator(seed, e, first shard); each sample's pixel draw and jitter from
+Generator(seed, e, shard, index). So a fixed seed yields the same samples whatever the worker
+count (only their interleaving across workers differs). No global RNG is touched.
+"""
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader, IterableDataset, get_worker_info
+
+from assets import CATEGORIES
+from perception.stereopose.config import StereoPoseConfig
+from perception.stereopose.preprocess import (colour_jitter, nearest_source_index, normalize_rgb,
+                                              pixels_to_uv, resize_rgb_area, sample_mask_pixels)
+from perception.stereopose.shards import NOCS_DIVISOR, load_shard, read_manifest
+
+VIEWS = ("left", "right")
+SURFACES = ("front", "back")
+PASSTHROUGH = ("category", "instance", "scene", "slot", "R", "t", "extents", "nocs_scale", "handle_visible",
+               "crop_left", "crop_right", "K", "baseline")
+
+
+def prepare_sample(arrays: dict[str, np.ndarray], i: int, config: StereoPoseConfig, rng: np.random.Generator,
+                   augment: bool) -> dict[str, np.ndarray]:
+    """Model-ready sample i of a decoded shard.
+
+    Returns '{view}_rgb' (3, S', S') float32 normalised, '{view}_uv' (M, 2) crop coords of the sampled
+    mask pixels, '{view}_{surface}' (M, 3) float32 NOCS targets there, 'model_points' (1024, 3)
+    float32 and the pass-through fields (category, R, t, K, crop boxes, ...). Masks and NOCS are
+    resized by nearest pixel centre, RGB by area, when S' differs from the stored S.
+    """
+    m, d = config.model, config.data
+    src = arrays["left_rgb"].shape[1]
+    idx = nearest_source_index(src, m.crop_size)
+    rgbs = [resize_rgb_area(arrays[f"{v}_rgb"][i], m.crop_size).astype(np.float32) / 255.0 for v in VIEWS]
+    if augment:
+        rgbs = colour_jitter(rgbs, rng, d.jitter_brightness, d.jitter_contrast, d.jitter_saturation, d.jitter_noise)
+    sample: dict[str, np.ndarray] = {}
+    for view, rgb in zip(VIEWS, rgbs):
+        mask = arrays[f"{view}_mask"][i][np.ix_(idx, idx)]
+        pixels = sample_mask_pixels(mask, m.n_sample_points, rng)
+        rows, cols = idx[pixels[:, 0]], idx[pixels[:, 1]]
+        sample[f"{view}_rgb"] = normalize_rgb(rgb, d.rgb_mean, d.rgb_std)
+        sample[f"{view}_uv"] = pixels_to_uv(pixels)
+        for surface in SURFACES:
+            sample[f"{view}_{surface}"] = arrays[f"{view}_{surface}"][i][rows, cols].astype(np.float32) / NOCS_DIVISOR
+    sample["model_points"] = arrays["model_points"][i].astype(np.float32)
+    for key in PASSTHROUGH:
+        sample[key] = arrays[key][i]
+    return sample
+
+
+def resized_mask_pixels(arrays: dict[str, np.ndarray], i: int, crop_size: int) -> int:
+    """Fewest mask pixels over both views of sample i at the model's crop size."""
+    idx = nearest_source_index(arrays["left_rgb"].shape[1], crop_size)
+    return min(int(arrays[f"{v}_mask"][i][np.ix_(idx, idx)].sum()) for v in VIEWS)
+
+
+class ShardDataset(IterableDataset):
+    """Streams samples of a shard directory (see the module docstring for determinism).
+
+    Workers split the shards of each epoch (or, with fewer shards than workers, the samples);
+    `config.data.shards_in_memory` shards are decoded and mixed at a time. Samples whose mask
+    has fewer than `config.data.min_mask_pixels` pixels in either view are skipped with a warning.
+    `repeat=True` loops over epochs forever; `max_samples` caps one pass (per worker).
+    """
+
+    def __init__(self, root: str | Path, config: StereoPoseConfig, seed: int = 0, shuffle: bool = True,
+                 augment: bool = False, repeat: bool = False, start_epoch: int = 0, max_samples: int | None = None):
+        super().__init__()
+        self.manifest = read_manifest(root)
+        self.config, self.seed, self.shuffle, self.augment = config, int(seed), shuffle, augment
+        self.repeat, self.start_epoch, self.max_samples = repeat, int(start_epoch), max_samples
+
+    def __iter__(self):
+        info = get_worker_info()
+        worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
+        epoch, produced = self.start_epoch, 0
+        while True:
+            for sample in self._epoch(epoch, worker, workers):
+                yield sample
+                produced += 1
+                if self.max_samples is not None and produced >= self.max_samples:
+                    return
+            if not self.repeat:
+                return
+            epoch += 1
+
+    def _epoch(self, epoch: int, worker: int, workers: int):
+        shards = self.manifest.shards
+        order = list(range(len(shards)))
+        if self.shuffle:
+            order = list(np.random.default_rng([self.seed, epoch]).permutation(len(shards)))
+        split_samples = len(shards) < workers
+        mine = order if split_samples else order[worker::workers]
+        group_size = max(1, self.config.data.shards_in_memory)
+        for start in range(0, len(mine), group_size):
+            group = [int(g) for g in mine[start:start + group_size]]
+            decoded = {g: load_shard(shards[g].path, self.manifest.crop_size, shards[g].samples) for g in group}
+            items = [(g, i) for g in group for i in range(shards[g].samples)
+                     if not split_samples or i % workers == worker]
+            if self.shuffle:
+                perm = np.random.default_rng([self.seed, epoch, group[0], 1]).permutation(len(items))
+                items = [items[k] for k in perm]
+            yield from self._samples(decoded, items, epoch)
+
+    def _samples(self, decoded: dict, items: list[tuple[int, int]], epoch: int):
+        crop, skipped = self.config.model.crop_size, {}
+        for g, i in items:
+            arrays = decoded[g]
+            if resized_mask_pixels(arrays, i, crop) < self.config.data.min_mask_pixels:
+                skipped[g] = skipped.get(g, 0) + 1
+                continue
+            category = int(arrays["category"][i])
+            if not 0 <= category < len(CATEGORIES):
+                raise ValueError(f"{self.manifest.shards[g].path}: sample {i} has category id {category}")
+            rng = np.random.default_rng([self.seed, epoch, g, i])
+            yield prepare_sample(arrays, i, self.config, rng, self.augment)
+        for g, n in skipped.items():
+            warnings.warn(f"{self.manifest.shards[g].path.name}: skipped {n} samples with masks under "
+                          f"{self.config.data.min_mask_pixels} pixels", stacklevel=2)
+
+
+def collate(samples: list[dict[str, np.ndarray]]) -> dict[str, torch.Tensor]:
+    """Stack samples into a batch: arrays gain a leading B axis; scalars become (B,) tensors."""
+    if not samples:
+        raise ValueError("cannot collate an empty list of samples")
+    return {key: torch.from_numpy(np.stack([np.asarray(s[key]) for s in samples])) for key in samples[0]}
+
+
+def make_loader(dataset: ShardDataset, batch_size: int, workers: int = 0) -> DataLoader:
+    """A DataLoader over `dataset` with `collate` (last partial batch kept)."""
+    return DataLoader(dataset, batch_size=batch_size, num_workers=workers, collate_fn=collate,
+                      persistent_workers=False, pin_memory=torch.cuda.is_available())
+
+
+def batch_to(batch: dict[str, torch.Tensor], device: torch.device | str) -> dict[str, torch.Tensor]:
+    """The batch on `device` (non-blocking copies)."""
+    return {k: v.to(device, non_blocking=True) for k, v in batch.items()}

@@ -1,0 +1,155 @@
+"""Training data for StereoPose: rendered scenes cut into per-object stereo crop samples.
+
+Each scene (one generator seeded by (seed, scene index), so any worker makes the same scene) is
+sampled like the env's: instances of the split dropped and settled in PyBullet, random glass,
+table, backdrop, lights and rig. For every object visible in both views (at least `min_pixels`
+first-hit pixels each) a sample holds left/right crops sharing rows and scale, their masks and
+the exact front/back NOCS at the crop pixel centres (ray cast, not resampled), the pose, extents,
+crop boxes, intrinsics and the instance's model points — the `stereopose-shards-v1` format.
+
+Symmetric categories (bottle, cup): the pose's yaw about the object's y axis is canonicalised so
+the object's +z axis faces the left camera (as far as a rotation about y allows), and the NOCS
+targets and model points are rotated to match, so equal views give equal targets.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from assets import CATEGORIES, SYMMETRIC, model_points_nocs
+from envs.camera import Intrinsics
+from envs.gt_maps import truth_at_pixels
+from envs.scene_sampler import SceneSampling, compose_scene, sample_assets
+from perception.crops import crop_image, stereo_boxes
+from perception.stereopose.shards import NOCS_DIVISOR
+
+
+@dataclass(frozen=True)
+class DatagenConfig:
+    """What to render and how to cut it."""
+
+    split: str = "train"
+    categories: tuple[str, ...] = CATEGORIES
+    seed: int = 0
+    crop_size: int = 128
+    """Side S of the stored crops (px)."""
+    width: int = 640
+    height: int = 480
+    fx: float = 600.0
+    spp: int = 16
+    num_objects: tuple[int, int] = (2, 5)
+    min_pixels: int = 150
+    """An object needs this many first-hit pixels in each view to become a sample."""
+    margin: tuple[float, float] = (1.15, 1.45)
+    """Range of the crop side over the object's extent (augmentation; the estimator uses 1.25)."""
+    shift: float = 0.06
+    """Largest crop-centre shift, as a fraction of the side."""
+    scenes_per_shard: int = 64
+    extra: dict = field(default_factory=dict)
+
+    def sampling(self) -> SceneSampling:
+        return SceneSampling(categories=tuple(self.categories), split=self.split, num_objects=self.num_objects)
+
+
+def rotation_y(theta: float) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def canonical_yaw(R: np.ndarray, t: np.ndarray) -> float:
+    """Yaw about the object's y axis that turns its +z toward the camera (object at R, t)."""
+    to_camera = R.T @ (-np.asarray(t) / np.linalg.norm(t))
+    return float(np.arctan2(to_camera[0], to_camera[2]))
+
+
+def rotate_nocs(q: np.ndarray, R_y: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """NOCS (N, 3) expressed in the frame rotated by R_y about the NOCS centre; 0 stays 0 off `valid`."""
+    out = np.zeros_like(q)
+    out[valid] = (q[valid] - 0.5) @ R_y + 0.5  # (R_y^T (q - 0.5))^T
+    return out
+
+
+def object_samples(renderer, spec, out, scene_index: int, config: DatagenConfig,
+                   rng: np.random.Generator) -> list[dict]:
+    """Samples of every sufficiently visible object of `spec`, rendered as `out` by `renderer`."""
+    rig = spec.rig
+    K = rig.intrinsics.K
+    T_cw = np.linalg.inv(rig.T_world_left)
+    S = config.crop_size
+    samples = []
+    for k, obj in enumerate(spec.objects):
+        left_mask, right_mask = out.left.instance_mask == k + 1, out.right.instance_mask == k + 1
+        if left_mask.sum() < config.min_pixels or right_mask.sum() < config.min_pixels:
+            continue
+        shift = tuple(rng.uniform(-config.shift, config.shift, 3))
+        boxes = stereo_boxes(left_mask, right_mask, float(rng.uniform(*config.margin)), shift=shift)
+        if boxes is None:
+            continue
+        T_co = T_cw @ obj.T_world_object
+        R, t = T_co[:3, :3], T_co[:3, 3]
+        R_y = np.eye(3)
+        if SYMMETRIC[obj.asset.category]:
+            R_y = rotation_y(canonical_yaw(R, t))
+            R = R @ R_y
+        sample = {"R": R.astype(np.float32), "t": t.astype(np.float32)}
+        for side, box, T_wc in (("left", boxes[0], rig.T_world_left), ("right", boxes[1], rig.T_world_right)):
+            truth = truth_at_pixels(renderer.caster, spec.objects, K, T_wc, box.pixel_centres(S))
+            mask = truth.index == k
+            front = rotate_nocs(truth.front.astype(np.float64), R_y, mask)
+            back = rotate_nocs(truth.back.astype(np.float64), R_y, mask)
+            image = out.left_rgb if side == "left" else out.right_rgb
+            sample[f"{side}_rgb"] = crop_image(image, box, S)
+            sample[f"{side}_mask"] = mask.reshape(S, S)
+            sample[f"{side}_front"] = np.round(np.clip(front, 0, 1) * NOCS_DIVISOR).astype(np.uint16).reshape(S, S, 3)
+            sample[f"{side}_back"] = np.round(np.clip(back, 0, 1) * NOCS_DIVISOR).astype(np.uint16).reshape(S, S, 3)
+            sample[f"crop_{side}"] = box.as_array()
+        points = model_points_nocs(obj.asset)
+        sample.update(
+            category=np.int64(CATEGORIES.index(obj.asset.category)), instance=np.int64(obj.asset.index),
+            scene=np.int64(scene_index), slot=np.int64(k + 1), extents=obj.asset.extents.astype(np.float32),
+            nocs_scale=np.float32(obj.asset.nocs_scale), handle_visible=np.bool_(out.left.objects[k].handle_visible),
+            K=K.astype(np.float32), baseline=np.float32(rig.baseline),
+            model_points=((points - 0.5) @ R_y + 0.5).astype(np.float16))
+        samples.append(sample)
+    return samples
+
+
+class SceneWorker:
+    """Renders scenes and cuts samples; one per process (owns a PyBullet world and a renderer)."""
+
+    def __init__(self, config: DatagenConfig, backend: str | None = None):
+        from envs.mitsuba_scene import RenderConfig
+        from envs.physics import PhysicsWorld
+        from envs.renderer import StereoRenderer
+
+        self.config = config
+        self.world = PhysicsWorld()
+        self.renderer = StereoRenderer(RenderConfig(width=config.width, height=config.height, spp=config.spp),
+                                       sensor="none", backend=backend)
+        self.intrinsics = Intrinsics(config.width, config.height, config.fx)
+
+    def scene(self, index: int) -> list[dict]:
+        """The samples of scene `index` (deterministic in (config.seed, index))."""
+        rng = np.random.default_rng([self.config.seed, index])
+        sampling = self.config.sampling()
+        assets = sample_assets(rng, sampling)
+        self.world.reset(assets, rng)
+        poses = [self.world.object_pose(i) for i in range(len(assets))]
+        spec = compose_scene(rng, assets, poses, self.intrinsics, sampling)
+        out = self.renderer.render(spec, nocs_maps=False)
+        return object_samples(self.renderer, spec, out, index, self.config, rng)
+
+    def close(self) -> None:
+        self.world.close()
+
+
+def stack_samples(samples: list[dict]) -> dict[str, np.ndarray]:
+    """Stack per-sample arrays into shard arrays (n, ...)."""
+    return {key: np.stack([s[key] for s in samples]) for key in samples[0]}
+
+
+def config_record(config: DatagenConfig) -> dict:
+    record = asdict(config)
+    record["categories"] = list(config.categories)
+    return record

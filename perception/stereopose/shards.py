@@ -1,0 +1,119 @@
+"""The `stereopose-shards-v1` format: manifest reading and shard validation (read side only).
+
+A shard directory holds `manifest.json` and `shard-XXXXX.npz` files (np.savez_compressed) of n
+per-object samples with S x S crops; see `SHARD_FIELDS` for every array's shape and dtype.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = "stereopose-shards-v1"
+
+SHARD_FIELDS: dict[str, tuple[tuple[str, ...], str]] = {
+    "left_rgb": (("n", "S", "S", "3"), "uint8"),
+    "right_rgb": (("n", "S", "S", "3"), "uint8"),
+    "left_mask": (("n", "S", "S"), "bool"),
+    "right_mask": (("n", "S", "S"), "bool"),
+    "left_front": (("n", "S", "S", "3"), "uint16"),
+    "left_back": (("n", "S", "S", "3"), "uint16"),
+    "right_front": (("n", "S", "S", "3"), "uint16"),
+    "right_back": (("n", "S", "S", "3"), "uint16"),
+    "category": (("n",), "int64"),
+    "instance": (("n",), "int64"),
+    "scene": (("n",), "int64"),
+    "slot": (("n",), "int64"),
+    "R": (("n", "3", "3"), "float32"),
+    "t": (("n", "3"), "float32"),
+    "extents": (("n", "3"), "float32"),
+    "nocs_scale": (("n",), "float32"),
+    "handle_visible": (("n",), "bool"),
+    "crop_left": (("n", "3"), "float32"),
+    "crop_right": (("n", "3"), "float32"),
+    "K": (("n", "3", "3"), "float32"),
+    "baseline": (("n",), "float32"),
+    "model_points": (("n", "1024", "3"), "float16"),
+}
+"""Array name -> (symbolic shape, dtype); 'n' = samples in the shard, 'S' = manifest crop_size."""
+
+NOCS_DIVISOR = 65535.0
+"""Stored NOCS maps are uint16 = round(NOCS * 65535)."""
+
+
+@dataclass(frozen=True)
+class ShardInfo:
+    """One manifest entry."""
+
+    path: Path
+    samples: int
+    scenes: tuple[int, int]
+
+
+@dataclass(frozen=True)
+class Manifest:
+    """A parsed manifest.json; `raw` keeps every field for the training record."""
+
+    root: Path
+    crop_size: int
+    split: str
+    categories: tuple[str, ...]
+    seed: int
+    shards: tuple[ShardInfo, ...]
+    raw: dict
+
+    @property
+    def samples(self) -> int:
+        return sum(s.samples for s in self.shards)
+
+    def spec(self) -> dict:
+        """The data spec for train.json: the manifest without its shard list, plus totals."""
+        spec = {k: v for k, v in self.raw.items() if k != "shards"}
+        spec.update(path=str(self.root), n_shards=len(self.shards), samples=self.samples)
+        return spec
+
+
+def read_manifest(root: str | Path) -> Manifest:
+    """Parse and check DIR/manifest.json; raise FileNotFoundError / ValueError naming the problem."""
+    root = Path(root)
+    path = root / "manifest.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"no shard manifest at {path} (make shards with `python -m perception.datagen`)")
+    raw = json.loads(path.read_text())
+    if raw.get("format") != FORMAT:
+        raise ValueError(f"{path}: format is {raw.get('format')!r}, expected {FORMAT!r}")
+    for key in ("crop_size", "split", "categories", "shards"):
+        if key not in raw:
+            raise ValueError(f"{path}: missing field {key!r}")
+    shards = []
+    for entry in raw["shards"]:
+        file = root / entry["file"]
+        if not file.is_file():
+            raise FileNotFoundError(f"{path} lists {entry['file']} but {file} does not exist")
+        shards.append(ShardInfo(file, int(entry["samples"]), tuple(entry.get("scenes", (0, 0)))))
+    if not shards:
+        raise ValueError(f"{path}: lists no shards")
+    return Manifest(root, int(raw["crop_size"]), str(raw["split"]), tuple(raw["categories"]),
+                    int(raw.get("seed", 0)), tuple(shards), raw)
+
+
+def load_shard(path: str | Path, crop_size: int, expected_samples: int | None = None) -> dict[str, np.ndarray]:
+    """Decode one shard into arrays, checking every field of `SHARD_FIELDS` (shape and dtype)."""
+    path = Path(path)
+    with np.load(path) as data:
+        missing = [k for k in SHARD_FIELDS if k not in data.files]
+        if missing:
+            raise ValueError(f"{path}: missing arrays {missing}")
+        arrays = {k: data[k] for k in SHARD_FIELDS}
+    n = len(arrays["category"])
+    if expected_samples is not None and n != expected_samples:
+        raise ValueError(f"{path}: holds {n} samples but the manifest says {expected_samples}")
+    sizes = {"n": n, "S": crop_size}
+    for key, (shape, dtype) in SHARD_FIELDS.items():
+        want = tuple(sizes[d] if d in sizes else int(d) for d in shape)
+        got = arrays[key]
+        if got.shape != want or got.dtype != np.dtype(dtype):
+            raise ValueError(f"{path}: {key} must be {want} {dtype}, got {got.shape} {got.dtype}")
+    return arrays

@@ -1,0 +1,77 @@
+"""Loss logging for training: running means, a JSON-lines log and a loss-curve PNG.
+
+Each log line is {"step", "epoch", "lr", "time_s", "kind": "train" | "val", <loss terms>...}.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+CURVE_TERMS = ("total", "nocs", "chamfer", "epipolar", "deform", "entropy")
+
+
+class RunningMeans:
+    """Accumulates scalar loss terms between log lines."""
+
+    def __init__(self) -> None:
+        self.sums: dict[str, float] = {}
+        self.count = 0
+
+    def add(self, terms: dict[str, float]) -> None:
+        for k, v in terms.items():
+            self.sums[k] = self.sums.get(k, 0.0) + float(v)
+        self.count += 1
+
+    def means(self) -> dict[str, float]:
+        return {k: v / max(self.count, 1) for k, v in self.sums.items()}
+
+    def reset(self) -> None:
+        self.sums, self.count = {}, 0
+
+
+def append_log(path: str | Path, record: dict) -> None:
+    """Append one JSON line to the loss log."""
+    with open(path, "a") as f:
+        f.write(json.dumps(record) + "\n")
+
+
+def read_log(path: str | Path) -> list[dict]:
+    """All records of a loss log ([] when it does not exist)."""
+    path = Path(path)
+    if not path.is_file():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def truncate_log(path: str | Path, max_step: int) -> None:
+    """Drop records after `max_step` (used on resume, so the log matches the checkpoint)."""
+    records = [r for r in read_log(path) if r["step"] <= max_step]
+    Path(path).write_text("".join(json.dumps(r) + "\n" for r in records))
+
+
+def plot_loss_curve(log_path: str | Path, png_path: str | Path, title: str = "StereoPose training") -> None:
+    """Plot each loss term (train solid, val dashed) against the step, log-scale, to a PNG."""
+    records = read_log(log_path)
+    terms = [t for t in CURVE_TERMS if any(t in r for r in records)]
+    fig, axes = plt.subplots(1, len(terms) or 1, figsize=(3.2 * max(len(terms), 1), 3.0), squeeze=False)
+    for ax, term in zip(axes[0], terms):
+        for kind, style in (("train", "-"), ("val", "--")):
+            points = [(r["step"], r[term]) for r in records if r.get("kind") == kind and term in r]
+            if points:
+                steps, values = zip(*points)
+                ax.plot(steps, values, style, label=kind)
+        ax.set_title(term)
+        ax.set_xlabel("step")
+        if all(r.get(term, 1.0) > 0 for r in records if term in r):
+            ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=100)
+    plt.close(fig)
