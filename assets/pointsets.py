@@ -1,6 +1,8 @@
 """Point-set utilities shared by priors and training targets."""
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 
@@ -18,6 +20,16 @@ def farthest_point_sample(points: np.ndarray, n: int, start: int = 0) -> np.ndar
 
 
 def model_points_nocs(asset, n: int = 1024, oversample: int = 8, seed: int = 0) -> np.ndarray:
-    """(n, 3) evenly spread surface points of `asset` in NOCS coordinates (float64)."""
+    """(n, 3) evenly spread surface points of `asset` in NOCS coordinates (float64, read-only).
+
+    Cached per (asset geometry, n, oversample, seed).
+    """
+    return _model_points(asset.mesh_hash, asset, n, oversample, seed)
+
+
+@lru_cache(maxsize=512)
+def _model_points(mesh_hash: str, asset, n: int, oversample: int, seed: int) -> np.ndarray:
     dense = asset.sample_surface(n * oversample, seed=seed)
-    return asset.to_nocs(dense[farthest_point_sample(dense, n)])
+    points = asset.to_nocs(dense[farthest_point_sample(dense, n)])
+    points.setflags(write=False)
+    return points

@@ -126,20 +126,28 @@ def sample_camera_pose(rng: np.random.Generator, centre: np.ndarray = np.zeros(3
     return look_at(eye, target, np.radians(rng.uniform(-sampling.roll_deg, sampling.roll_deg)))
 
 
-def pixel_rays(intrinsics: Intrinsics, T_world_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Rays through every pixel centre, row-major.
+def pixel_rays_at(K: np.ndarray, T_world_camera: np.ndarray, uv: np.ndarray):
+    """Rays through pixel positions uv (N, 2) (OpenCV: pixel centres at integers).
 
-    Returns:
-        origin (3,), unit directions (H*W, 3) in the world, and z_per_t (H*W,): the camera-z
-        depth reached per unit of ray length (so z = t * z_per_t).
+    Returns origin (3,), unit world directions (N, 3), and z_per_t (N,): the camera-z depth
+    reached per unit of ray length (so z = t * z_per_t).
     """
-    w, h = intrinsics.width, intrinsics.height
-    K = intrinsics.K
-    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
-    d = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u)], -1).reshape(-1, 3)
+    uv = np.asarray(uv, np.float64)
+    d = np.stack([(uv[:, 0] - K[0, 2]) / K[0, 0], (uv[:, 1] - K[1, 2]) / K[1, 1], np.ones(len(uv))], -1)
     norm = np.linalg.norm(d, axis=1)
     d /= norm[:, None]
     return T_world_camera[:3, 3].copy(), d @ T_world_camera[:3, :3].T, 1.0 / norm
+
+
+def pixel_grid(width: int, height: int) -> np.ndarray:
+    """(H*W, 2) pixel-centre coordinates (u, v), row-major."""
+    v, u = np.mgrid[0:height, 0:width]
+    return np.stack([u.ravel(), v.ravel()], 1).astype(np.float64)
+
+
+def pixel_rays(intrinsics: Intrinsics, T_world_camera: np.ndarray):
+    """`pixel_rays_at` through every pixel centre, row-major."""
+    return pixel_rays_at(intrinsics.K, T_world_camera, pixel_grid(intrinsics.width, intrinsics.height))
 
 
 def project(K: np.ndarray, T_camera_world: np.ndarray, points_world: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from envs.camera import Intrinsics, pixel_rays, project
+from envs.camera import Intrinsics, pixel_grid, pixel_rays, pixel_rays_at, project
 from envs.mitsuba_scene import MitsubaScene
 from envs.scene import PlacedObject
 
@@ -136,40 +136,72 @@ class RayCaster:
         return found, dist, points, prims
 
 
-def view_truth(caster: RayCaster, objects: tuple[PlacedObject, ...], intrinsics: Intrinsics,
-               T_world_camera: np.ndarray) -> ViewTruth:
-    """All ground-truth maps of one view of the loaded scene."""
-    w, h = intrinsics.width, intrinsics.height
-    eye, dirs, z_per_t = pixel_rays(intrinsics, T_world_camera)
+@dataclass
+class PixelTruth:
+    """Ground truth at N arbitrary pixel positions of one view."""
+
+    index: np.ndarray
+    """(N,) int: object slot k of the first surface hit, OTHER, or MISS."""
+    depth: np.ndarray
+    """(N,) float32 z-depth of the first surface (0 = none)."""
+    front: np.ndarray
+    """(N, 3) float32 front NOCS (0 unless an object is the first hit)."""
+    back: np.ndarray
+    """(N, 3) float32 back NOCS of the first-hit object."""
+    handle_hit: np.ndarray
+    """(N,) bool: the first-hit object's handle is its nearest or farthest intersection."""
+    z_per_t: np.ndarray
+    t: np.ndarray
+
+
+def truth_at_pixels(caster: RayCaster, objects: tuple[PlacedObject, ...], K: np.ndarray,
+                    T_world_camera: np.ndarray, uv: np.ndarray, with_back: bool = True) -> PixelTruth:
+    """Instance, depth and front/back NOCS along the straight rays through pixel positions `uv`.
+
+    Without `with_back` the back NOCS stay 0 and handle hits count front hits only (faster).
+    """
+    eye, dirs, z_per_t = pixel_rays_at(K, T_world_camera, np.asarray(uv, np.float64))
     index, t, points, prims = caster.cast(eye, dirs)
-    mask = np.where(index >= 0, index + 1, 0).astype(np.uint8)
+    n = len(dirs)
     depth = np.where(np.isfinite(t), t * z_per_t, 0.0).astype(np.float32)
-
-    bg_index, bg_t, _, _ = caster.cast(eye, dirs, "environment")
-    bg = np.where(bg_index != MISS, bg_t * z_per_t, 0.0).astype(np.float32)
-
-    front = np.zeros((h * w, 3), np.float32)
-    back = np.zeros((h * w, 3), np.float32)
-    truths = []
-    T_camera_world = np.linalg.inv(T_world_camera)
+    front = np.zeros((n, 3), np.float32)
+    back = np.zeros((n, 3), np.float32)
+    handle_hit = np.zeros(n, bool)
     for k, obj in enumerate(objects):
+        pix = np.where(index == k)[0]
+        if not len(pix):
+            continue
         T_obj_world = np.linalg.inv(obj.T_world_object)
         to_nocs = lambda p: obj.asset.to_nocs(p @ T_obj_world[:3, :3].T + T_obj_world[:3, 3])  # noqa: E731
-        pix = np.where(index == k)[0]
         front[pix] = to_nocs(points[pix])
         handle = obj.asset.part_labels.astype(bool)
-        handle_hit = bool(handle[prims[pix]].any()) if len(pix) else False
-        if len(pix):
-            radius = 0.5 * obj.asset.nocs_scale
-            start = eye + dirs[pix] * (t[pix] + 2 * radius + 0.01)[:, None]
-            found, _, p_back, prim_back = caster.cast_until(start, -dirs[pix], lambda i, k=k: i == k)
-            ok = found == k
-            back[pix[ok]] = to_nocs(p_back[ok])
-            handle_hit = handle_hit or bool(handle[prim_back[ok]].any())
-        truths.append(ObjectTruth(len(pix), _amodal_pixels(caster, obj, k, intrinsics, T_world_camera,
-                                                           T_camera_world, eye, dirs), handle_hit))
-    return ViewTruth(mask.reshape(h, w), depth.reshape(h, w), bg.reshape(h, w),
-                     front.reshape(h, w, 3), back.reshape(h, w, 3), truths)
+        handle_hit[pix] = handle[prims[pix]]
+        if not with_back:
+            continue
+        start = eye + dirs[pix] * (t[pix] + obj.asset.nocs_scale + 0.01)[:, None]
+        found, _, p_back, prim_back = caster.cast_until(start, -dirs[pix], lambda i, k=k: i == k)
+        ok = found == k
+        back[pix[ok]] = to_nocs(p_back[ok])
+        handle_hit[pix] |= ok & handle[prim_back]
+    return PixelTruth(index, depth, front, back, handle_hit, z_per_t, t)
+
+
+def view_truth(caster: RayCaster, objects: tuple[PlacedObject, ...], intrinsics: Intrinsics,
+               T_world_camera: np.ndarray, with_back: bool = True) -> ViewTruth:
+    """All ground-truth maps of one view of the loaded scene (back NOCS only `with_back`)."""
+    w, h = intrinsics.width, intrinsics.height
+    truth = truth_at_pixels(caster, objects, intrinsics.K, T_world_camera, pixel_grid(w, h), with_back)
+    eye, dirs, z_per_t = pixel_rays(intrinsics, T_world_camera)
+    mask = np.where(truth.index >= 0, truth.index + 1, 0).astype(np.uint8)
+    bg_index, bg_t, _, _ = caster.cast(eye, dirs, "environment")
+    bg = np.where(bg_index != MISS, bg_t * z_per_t, 0.0).astype(np.float32)
+    T_camera_world = np.linalg.inv(T_world_camera)
+    truths = [ObjectTruth(int((truth.index == k).sum()),
+                          _amodal_pixels(caster, obj, k, intrinsics, T_world_camera, T_camera_world, eye, dirs),
+                          bool(truth.handle_hit[truth.index == k].any()))
+              for k, obj in enumerate(objects)]
+    return ViewTruth(mask.reshape(h, w), truth.depth.reshape(h, w), bg.reshape(h, w),
+                     truth.front.reshape(h, w, 3), truth.back.reshape(h, w, 3), truths)
 
 
 def _amodal_pixels(caster, obj, k, intrinsics, T_world_camera, T_camera_world, eye, dirs) -> int:

@@ -259,10 +259,24 @@ class MitsubaScene:
         p["projector.sampling_weight"] = 4.0 * c.max_lights if mode == "ir" else 0.0
         p.update()
 
-    def render(self, T_world_camera: np.ndarray, spp: int, seed: int) -> np.ndarray:
-        """(H, W, 3) float32 linear radiance seen from the OpenCV pose `T_world_camera`."""
-        mi, p = self.mi, self.params
+    def render(self, T_world_camera: np.ndarray, spp: int, seed: int,
+               window: tuple[int, int, int, int] | None = None) -> np.ndarray:
+        """(H, W, 3) float32 linear radiance seen from the OpenCV pose `T_world_camera`.
+
+        `window` = (x0, y0, width, height) renders only that pixel rectangle of the image
+        (returned as (height, width, 3)); the pixels are those of the full image.
+        """
+        mi, p, c = self.mi, self.params, self.config
+        x0, y0, w, h = window if window is not None else (0, 0, c.width, c.height)
+        if w < 1 or h < 1 or x0 < 0 or y0 < 0 or x0 + w > c.width or y0 + h > c.height:
+            raise ValueError(f"render window {window} is not inside the {c.width}x{c.height} image")
+        p["sensor.film.crop_offset"] = mi.ScalarPoint2u(int(x0), int(y0))
+        p["sensor.film.crop_size"] = mi.ScalarVector2u(int(w), int(h))
+        p.update()
+        # The sensor derives its sampling from the film's crop: update it after the film, always,
+        # or the first render after a crop change seeds its samples from the previous crop.
         p["sensor.to_world"] = mi.ScalarTransform4f(np.asarray(T_world_camera, float) @ CV_TO_MITSUBA)
+        p.set_dirty("sensor.to_world")
         p.update()
         image = mi.render(self.scene, spp=spp, seed=seed)
         return np.asarray(image, dtype=np.float32)

@@ -61,7 +61,8 @@ class StereoRenderer:
         return self.scene.backend.name
 
     def render(self, spec: SceneSpec, nocs_maps: bool = True) -> RenderOutput:
-        """Render `spec`. Without `nocs_maps` the right view's NOCS maps are skipped (zeros)."""
+        """Render `spec`. Without `nocs_maps` the right view's back NOCS map is skipped (zeros)
+        and its handle flags count front hits only; everything the env observes is still exact."""
         c = self.config
         intr = spec.rig.intrinsics
         if (intr.width, intr.height) != (c.width, c.height):
@@ -87,27 +88,40 @@ class StereoRenderer:
         left_rgb, right_rgb = linear_to_srgb8(left_lin * gain), linear_to_srgb8(right_lin * gain)
 
         left = view_truth(self.caster, spec.objects, intr, spec.rig.T_world_left)
-        right = view_truth(self.caster, spec.objects, intr, spec.rig.T_world_right)
-        if not nocs_maps:
-            right.front_nocs[:] = 0
-            right.back_nocs[:] = 0
+        right = view_truth(self.caster, spec.objects, intr, spec.rig.T_world_right, with_back=nocs_maps)
         lap("gt_maps")
 
-        rng = np.random.default_rng(seed)
         out = RenderOutput(left_rgb, right_rgb, left, right, np.zeros((c.height, c.width), np.float32))
+        out.depth, out.ir_left, out.ir_right = self._sensor(spec, left, seed, timings)
+        out.timings = timings
+        return out
+
+    def _sensor(self, spec: SceneSpec, left: ViewTruth, seed: int, timings: dict[str, float]):
+        """(depth, ir_left, ir_right) of the configured sensor for the loaded scene."""
+        c, intr = self.config, spec.rig.intrinsics
+        rng = np.random.default_rng(seed)
+        start = time.perf_counter()
         if self.sensor == "active_stereo":
             self.scene.set_lighting("ir")
             ir_l = self.scene.render(spec.rig.pose("ir_left"), c.ir_spp, seed + 2)
             ir_r = self.scene.render(spec.rig.pose("ir_right"), c.ir_spp, seed + 3)
-            ir_gain = ir_exposure(ir_l, self.stereo)
-            out.ir_left = ir_to_uint8(ir_l, ir_gain, rng, self.stereo)
-            out.ir_right = ir_to_uint8(ir_r, ir_gain, rng, self.stereo)
-            lap("ir_render")
-            disparity = sgbm_disparity(out.ir_left, out.ir_right, self.stereo)
-            out.depth = disparity_to_depth(disparity, intr.fx, spec.rig.ir_baseline, self.stereo)
-            lap("ir_matching")
-        elif self.sensor == "heuristic":
-            out.depth = heuristic_depth(left.depth, left.background_depth, left.instance_mask, rng, self.heuristic)
-            lap("heuristic_depth")
-        out.timings = timings
-        return out
+            gain = ir_exposure(ir_l, self.stereo)
+            ir_left, ir_right = ir_to_uint8(ir_l, gain, rng, self.stereo), ir_to_uint8(ir_r, gain, rng, self.stereo)
+            middle = time.perf_counter()
+            timings["ir_render"] = middle - start
+            disparity = sgbm_disparity(ir_left, ir_right, self.stereo)
+            depth = disparity_to_depth(disparity, intr.fx, spec.rig.ir_baseline, self.stereo)
+            timings["ir_matching"] = time.perf_counter() - middle
+            return depth, ir_left, ir_right
+        if self.sensor == "heuristic":
+            depth = heuristic_depth(left.depth, left.background_depth, left.instance_mask, rng, self.heuristic)
+            timings["heuristic_depth"] = time.perf_counter() - start
+            return depth, None, None
+        return np.zeros((c.height, c.width), np.float32), None, None
+
+    def render_sensor_only(self, spec: SceneSpec) -> tuple[np.ndarray, ViewTruth]:
+        """Sensor depth and the left view's ground truth, without the RGB pair (sensor studies)."""
+        self.scene.load(spec)
+        left = view_truth(self.caster, spec.objects, spec.rig.intrinsics, spec.rig.T_world_left)
+        depth, _, _ = self._sensor(spec, left, int(spec.seed) % (2**31), {})
+        return depth, left

@@ -13,13 +13,15 @@ targets and model points are rotated to match, so equal views give equal targets
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from assets import CATEGORIES, SYMMETRIC, model_points_nocs
 from envs.camera import Intrinsics
-from envs.gt_maps import truth_at_pixels
+from envs.gt_maps import truth_at_pixels, view_truth
+from envs.renderer import exposure_gain
+from envs.textures import linear_to_srgb8
 from envs.scene_sampler import SceneSampling, compose_scene, sample_assets
 from perception.crops import crop_image, stereo_boxes
 from perception.stereopose.shards import NOCS_DIVISOR
@@ -46,10 +48,12 @@ class DatagenConfig:
     shift: float = 0.06
     """Largest crop-centre shift, as a fraction of the side."""
     scenes_per_shard: int = 64
-    extra: dict = field(default_factory=dict)
+    instances: int | None = None
+    """Instances per category to draw from (default: all of the split)."""
 
     def sampling(self) -> SceneSampling:
-        return SceneSampling(categories=tuple(self.categories), split=self.split, num_objects=self.num_objects)
+        return SceneSampling(categories=tuple(self.categories), split=self.split, num_objects=self.num_objects,
+                             instances=self.instances)
 
 
 def rotation_y(theta: float) -> np.ndarray:
@@ -70,45 +74,70 @@ def rotate_nocs(q: np.ndarray, R_y: np.ndarray, valid: np.ndarray) -> np.ndarray
     return out
 
 
-def object_samples(renderer, spec, out, scene_index: int, config: DatagenConfig,
-                   rng: np.random.Generator) -> list[dict]:
-    """Samples of every sufficiently visible object of `spec`, rendered as `out` by `renderer`."""
-    rig = spec.rig
-    K = rig.intrinsics.K
+def window_of(box, width: int, height: int) -> tuple[int, int, int, int] | None:
+    """Integer pixel window (x0, y0, w, h) covering a crop box (plus a pixel), clipped to the image."""
+    x0, y0 = max(int(np.floor(box.u0)) - 1, 0), max(int(np.floor(box.v0)) - 1, 0)
+    x1 = min(int(np.ceil(box.u0 + box.size)) + 2, width)
+    y1 = min(int(np.ceil(box.v0 + box.size)) + 2, height)
+    return (x0, y0, x1 - x0, y1 - y0) if x1 > x0 and y1 > y0 else None
+
+
+def object_samples(renderer, spec, scene_index: int, config: DatagenConfig, rng: np.random.Generator) -> list[dict]:
+    """Samples of every sufficiently visible object of `spec` (loaded into `renderer`).
+
+    Only the pixel windows under the crops are path traced (a fraction of the frame); the
+    exposure comes from the left windows together, as a camera's auto-exposure would from the frame.
+    """
+    rig, scene = spec.rig, renderer.scene
+    K, S = rig.intrinsics.K, config.crop_size
     T_cw = np.linalg.inv(rig.T_world_left)
-    S = config.crop_size
-    samples = []
-    for k, obj in enumerate(spec.objects):
-        left_mask, right_mask = out.left.instance_mask == k + 1, out.right.instance_mask == k + 1
+    left = view_truth(renderer.caster, spec.objects, rig.intrinsics, rig.T_world_left)
+    right = view_truth(renderer.caster, spec.objects, rig.intrinsics, rig.T_world_right, with_back=False)
+    chosen = []
+    for k in range(len(spec.objects)):
+        left_mask, right_mask = left.instance_mask == k + 1, right.instance_mask == k + 1
         if left_mask.sum() < config.min_pixels or right_mask.sum() < config.min_pixels:
             continue
         shift = tuple(rng.uniform(-config.shift, config.shift, 3))
         boxes = stereo_boxes(left_mask, right_mask, float(rng.uniform(*config.margin)), shift=shift)
-        if boxes is None:
-            continue
+        if boxes is not None:
+            chosen.append((k, boxes))
+    if not chosen:
+        return []
+    scene.set_lighting("rgb")
+    canvases = {side: np.zeros((config.height, config.width, 3), np.float32) for side in ("left", "right")}
+    seed = int(spec.seed) % (2**31)
+    for n, (k, boxes) in enumerate(chosen):
+        for side, box, T_wc in (("left", boxes[0], rig.T_world_left), ("right", boxes[1], rig.T_world_right)):
+            window = window_of(box, config.width, config.height)
+            if window is not None:
+                x0, y0, w, h = window
+                canvases[side][y0:y0 + h, x0:x0 + w] = scene.render(T_wc, config.spp, seed + 2 * n + (side == "right"), window)
+    lit = canvases["left"][canvases["left"].any(-1)]
+    gain = exposure_gain(lit) if len(lit) else 1.0
+    images = {side: linear_to_srgb8(c * gain) for side, c in canvases.items()}
+
+    samples = []
+    for k, boxes in chosen:
+        obj = spec.objects[k]
         T_co = T_cw @ obj.T_world_object
         R, t = T_co[:3, :3], T_co[:3, 3]
-        R_y = np.eye(3)
-        if SYMMETRIC[obj.asset.category]:
-            R_y = rotation_y(canonical_yaw(R, t))
-            R = R @ R_y
-        sample = {"R": R.astype(np.float32), "t": t.astype(np.float32)}
+        R_y = rotation_y(canonical_yaw(R, t)) if SYMMETRIC[obj.asset.category] else np.eye(3)
+        sample = {"R": (R @ R_y).astype(np.float32), "t": t.astype(np.float32)}
         for side, box, T_wc in (("left", boxes[0], rig.T_world_left), ("right", boxes[1], rig.T_world_right)):
             truth = truth_at_pixels(renderer.caster, spec.objects, K, T_wc, box.pixel_centres(S))
             mask = truth.index == k
-            front = rotate_nocs(truth.front.astype(np.float64), R_y, mask)
-            back = rotate_nocs(truth.back.astype(np.float64), R_y, mask)
-            image = out.left_rgb if side == "left" else out.right_rgb
-            sample[f"{side}_rgb"] = crop_image(image, box, S)
+            for name, nocs in (("front", truth.front), ("back", truth.back)):
+                rotated = rotate_nocs(nocs.astype(np.float64), R_y, mask)
+                sample[f"{side}_{name}"] = np.round(np.clip(rotated, 0, 1) * NOCS_DIVISOR).astype(np.uint16).reshape(S, S, 3)
+            sample[f"{side}_rgb"] = crop_image(images[side], box, S)
             sample[f"{side}_mask"] = mask.reshape(S, S)
-            sample[f"{side}_front"] = np.round(np.clip(front, 0, 1) * NOCS_DIVISOR).astype(np.uint16).reshape(S, S, 3)
-            sample[f"{side}_back"] = np.round(np.clip(back, 0, 1) * NOCS_DIVISOR).astype(np.uint16).reshape(S, S, 3)
             sample[f"crop_{side}"] = box.as_array()
         points = model_points_nocs(obj.asset)
         sample.update(
             category=np.int64(CATEGORIES.index(obj.asset.category)), instance=np.int64(obj.asset.index),
             scene=np.int64(scene_index), slot=np.int64(k + 1), extents=obj.asset.extents.astype(np.float32),
-            nocs_scale=np.float32(obj.asset.nocs_scale), handle_visible=np.bool_(out.left.objects[k].handle_visible),
+            nocs_scale=np.float32(obj.asset.nocs_scale), handle_visible=np.bool_(left.objects[k].handle_visible),
             K=K.astype(np.float32), baseline=np.float32(rig.baseline),
             model_points=((points - 0.5) @ R_y + 0.5).astype(np.float16))
         samples.append(sample)
@@ -137,8 +166,8 @@ class SceneWorker:
         self.world.reset(assets, rng)
         poses = [self.world.object_pose(i) for i in range(len(assets))]
         spec = compose_scene(rng, assets, poses, self.intrinsics, sampling)
-        out = self.renderer.render(spec, nocs_maps=False)
-        return object_samples(self.renderer, spec, out, index, self.config, rng)
+        self.renderer.scene.load(spec)
+        return object_samples(self.renderer, spec, index, self.config, rng)
 
     def close(self) -> None:
         self.world.close()

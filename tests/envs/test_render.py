@@ -155,3 +155,22 @@ def test_output_types(output):
     assert output.ir_left.dtype == np.uint8 and output.ir_left.shape == (H, W)
     assert output.left.instance_mask.dtype == np.uint8
     assert MISS == -1
+
+
+def test_window_renders_the_same_pixels_as_the_full_frame_and_ignores_history(renderer, scene):
+    ms = renderer.scene
+    ms.load(scene)
+    ms.set_lighting("rgb")
+    window = (30, 20, 40, 30)
+    T = scene.rig.T_world_left
+    first = ms.render(T, 2, 7, window)
+    ms.render(T, 2, 7, (5, 5, 16, 16))
+    assert np.array_equal(ms.render(T, 2, 7, window), first)  # no dependence on the previous window
+    full = ms.render(T, 64, 1)
+    part = ms.render(T, 64, 1, window)
+    x0, y0, w, h = window
+    same = np.abs(part - full[y0:y0 + h, x0:x0 + w]).mean()
+    shifted = np.abs(part - full[y0 + 2:y0 + h + 2, x0 + 3:x0 + w + 3]).mean()
+    assert same < 0.5 * shifted
+    with pytest.raises(ValueError, match="window"):
+        ms.render(T, 2, 0, (90, 0, 20, 10))
