@@ -254,23 +254,25 @@ class PhysicsWorld:
         """Snapshot of the whole simulation (in memory); restore it with `restore_state`.
 
         A state can only be restored while the world holds the same bodies as when it was saved
-        (remove any body added since, e.g. the gripper, before restoring).
-
-        The world continues from the restored copy of the snapshot: live contact manifolds carry
-        solver history that `restoreState` does not reproduce, so they are dropped (bodies moved
-        apart, collision detection run) and the snapshot restored at once. Hence the first run
-        after `save_state` and every re-run after `restore_state` are bit-identical.
+        (remove any body added since, e.g. the gripper, before restoring). The world continues
+        from the restored copy of the snapshot, so the first run after `save_state` and every
+        re-run after `restore_state` are bit-identical.
         """
         state = p.saveState(physicsClientId=self.client)
+        self.restore_state(state)
+        return state
+
+    def restore_state(self, state: int) -> None:
+        """Return to a saved snapshot bit-exactly.
+
+        `restoreState` alone is not enough: contact manifolds still alive in the world carry solver
+        history (warm-starting impulses) that it merges with the snapshot's contacts. They are
+        dropped first, by moving every object far apart and running collision detection.
+        """
         for k, i in enumerate(self.active_indices()):
             p.resetBasePositionAndOrientation(self._objects[i].body, [0.0, 0.0, 100.0 + 10.0 * k], [0, 0, 0, 1],
                                               physicsClientId=self.client)
         p.performCollisionDetection(physicsClientId=self.client)
-        p.restoreState(stateId=state, physicsClientId=self.client)
-        return state
-
-    def restore_state(self, state: int) -> None:
-        """Return to a saved snapshot: positions, velocities and contact caches, bit-exactly."""
         p.restoreState(stateId=state, physicsClientId=self.client)
 
     def discard_state(self, state: int) -> None:

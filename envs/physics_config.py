@@ -61,7 +61,7 @@ class SettleConfig:
 class DropConfig:
     """How objects are placed above the table before they are dropped."""
 
-    region_half_size: tuple[float, float] = (0.15, 0.15)
+    region_half_size: tuple[float, float] = (0.2, 0.2)
     """Half side lengths (x, y) of the square around the origin where object footprints must lie (m)."""
     min_gap: float = 0.012
     """Smallest horizontal gap between two objects' footprints at the drop (m)."""
@@ -71,8 +71,10 @@ class DropConfig:
     """Standing objects are tilted about a random horizontal axis by up to this angle."""
     bottle_lying_probability: float = 0.4
     """Chance that a bottle is dropped lying on its side (cups and mugs are dropped upright)."""
-    placement_tries: int = 200
-    """Rejection-sampling draws per object before the placement gives up."""
+    placement_tries: int = 100
+    """Rejection-sampling draws per object before a placement pass starts over."""
+    placement_passes: int = 20
+    """Placement passes before `reset` gives up with a ValueError."""
     max_attempts: int = 5
     """Whole-scene re-drops when the settled scene has a problem (object off the table, stacked,
     not at rest); after the last one the problems are reported, not hidden."""

@@ -54,17 +54,13 @@ def polygons_overlap(a: np.ndarray, b: np.ndarray, gap: float = 0.0) -> bool:
     return True
 
 
-def sample_drop_poses(categories: list[str], hulls: list[np.ndarray], rng: np.random.Generator,
-                      config: DropConfig) -> list[np.ndarray]:
-    """(4, 4) drop poses, one per object, with footprints inside the region and apart by `min_gap`.
-
-    Each object's lowest point is `drop_height` above z = 0. Raises ValueError when an object
-    cannot be placed in `placement_tries` draws (too many or too large objects for the region).
-    """
+def _place_all(categories: list[str], hulls: list[np.ndarray], rng: np.random.Generator,
+               config: DropConfig) -> list[np.ndarray] | None:
+    """One sequential placement pass; None when some object found no free spot."""
     hx, hy = config.region_half_size
     placed: list[np.ndarray] = []
     poses = []
-    for index, (category, hull) in enumerate(zip(categories, hulls)):
+    for category, hull in zip(categories, hulls):
         for _ in range(config.placement_tries):
             R = sample_orientation(category, rng, config)
             shape = footprint(hull, R)
@@ -76,12 +72,27 @@ def sample_drop_poses(categories: list[str], hulls: list[np.ndarray], rng: np.ra
             moved = shape + centre
             if any(polygons_overlap(moved, other, config.min_gap) for other in placed):
                 continue
-            lowest = float((hull @ R[2]).min())
-            z = rng.uniform(*config.drop_height) - lowest
+            z = rng.uniform(*config.drop_height) - float((hull @ R[2]).min())
             placed.append(moved)
             poses.append(make_pose(R, [centre[0], centre[1], z]))
             break
         else:
-            raise ValueError(f"could not place object {index} ({category}) without overlap in "
-                             f"{config.placement_tries} draws; use fewer objects or a larger drop region")
+            return None
     return poses
+
+
+def sample_drop_poses(categories: list[str], hulls: list[np.ndarray], rng: np.random.Generator,
+                      config: DropConfig) -> list[np.ndarray]:
+    """(4, 4) drop poses, one per object, with footprints inside the region and apart by `min_gap`.
+
+    Objects are placed one after another (rejection sampling, `placement_tries` draws each); a pass
+    that gets stuck starts over, up to `placement_passes` times. Each object's lowest point is
+    `drop_height` above z = 0. Raises ValueError when no pass succeeds (too many or too large
+    objects for the region).
+    """
+    for _ in range(config.placement_passes):
+        poses = _place_all(categories, hulls, rng, config)
+        if poses is not None:
+            return poses
+    raise ValueError(f"could not place {len(categories)} objects ({', '.join(categories)}) without overlap in "
+                     f"{config.placement_passes} passes; use fewer objects or a larger drop region")

@@ -26,7 +26,7 @@ class GripperConfig:
     """Finger size along the TCP y axis (m)."""
     finger_thickness: float = 0.01
     """Finger size along the closing (x) axis (m)."""
-    palm_size: tuple[float, float, float] = (0.18, 0.06, 0.05)
+    palm_size: tuple[float, float, float] = (0.15, 0.06, 0.05)
     """Palm box size along TCP x, y, z (m); its front face is where the fingers begin."""
     palm_mass: float = 0.6
     """kg."""

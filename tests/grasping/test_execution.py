@@ -1,0 +1,95 @@
+"""Grasp execution in PyBullet: oracle grasps lift, empty grasps and collisions fail with reasons."""
+import numpy as np
+import pybullet as p
+import pytest
+
+from assets import make_asset
+from envs.physics import PhysicsWorld
+from envs.physics_placement import Y_UP
+from envs.physics_transforms import invert, make_pose, rotation_about
+from grasping.action import make_action
+from grasping.execution import FAILURE_REASONS, GraspExecutor, execute_grasp
+from grasping.planner import grasp_to_action, plan_grasps
+from perception.api import PoseEstimate
+
+T_WORLD_CAMERA = make_pose(rotation_about([1, 0, 0], -2.2), [0.0, -0.5, 0.45])
+DOWN = np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0]])       # TCP z = world -z
+
+
+@pytest.fixture(scope="module")
+def cup():
+    return make_asset("cup", "test", 0)
+
+
+@pytest.fixture()
+def world(cup):
+    w = PhysicsWorld()
+    w.reset([cup], np.random.default_rng(0))
+    w.place_object(0, make_pose(rotation_about([0, 0, 1], 0.3) @ Y_UP, [0.02, 0.01, 0.5 * cup.extents[1] + 0.002]))
+    assert w.settle().ok
+    yield w
+    w.close()
+
+
+def _oracle_estimate(world, cup):
+    T = invert(T_WORLD_CAMERA) @ world.object_pose(0)
+    return PoseEstimate(1, "cup", T[:3, :3], T[:3, 3], cup.extents)
+
+
+def _side_action(world, width, height=0.05):
+    """A horizontal grasp toward the cup's axis from -x, closing along world y."""
+    centre = world.object_pose(0)[:3, 3].copy()
+    centre[2] = height
+    R = np.array([[0.0, 0, 1], [1, 0, 0], [0, 1, 0]])              # x_tcp = world y, z_tcp = world x
+    return make_action(make_pose(R, centre), width)
+
+
+def test_an_oracle_grasp_lifts_a_standing_cup(world, cup):
+    grasps = plan_grasps(_oracle_estimate(world, cup), T_WORLD_CAMERA)
+    result = GraspExecutor(world).execute(grasp_to_action(grasps[0]))
+    assert result.success and result.reason is None and result.phase == "done"
+    assert result.object_index == 0
+    assert world.object_lowest_point(0) > 0.1                 # still in the air: lifted 15 cm
+    assert 0.0 < result.width < 0.08 and result.steps > 0
+
+
+def test_a_grasp_at_empty_space_is_an_empty_grasp(world):
+    result = execute_grasp(world, make_action(make_pose(DOWN, [-0.2, 0.2, 0.05]), 0.06))
+    assert not result.success and result.reason == "empty_grasp" and result.object_index is None
+    assert result.width < 0.002
+
+
+def test_fingers_hitting_the_wall_abort_the_approach(world):
+    before = world.object_pose(0)
+    result = execute_grasp(world, _side_action(world, width=0.02))
+    assert result.reason == "collision_on_approach" and "object 0" in result.detail
+    assert np.array_equal(world.object_pose(0), before)     # aborted before anything moved
+
+
+def test_a_pregrasp_outside_the_workspace_fails_without_motion(world):
+    result = execute_grasp(world, make_action(make_pose(DOWN, [0.0, 0.0, 0.45]), 0.05))
+    assert result.reason == "out_of_workspace" and result.steps == 0
+
+
+def test_a_blowup_is_reported_as_the_failure_reason(world):
+    p.resetBaseVelocity(world.body_id(0), [0.0, 0.0, 60.0], [0.0, 0.0, 0.0], physicsClientId=world.client)
+    result = execute_grasp(world, _side_action(world, width=0.08))
+    assert result.reason == "physics_blowup" and result.blowups and "linear_speed" in result.blowups[0]
+    assert set(FAILURE_REASONS) >= {result.reason}
+
+
+def test_trials_are_exact_re_runs_and_restore_the_world(world):
+    before = world.object_pose(0)
+    executor = GraspExecutor(world)
+    action = _side_action(world, width=0.08)
+    first, second = executor.trial(action), executor.trial(action)
+    assert first.success and second.success
+    assert (first.width, first.steps, first.object_index) == (second.width, second.steps, second.object_index)
+    assert np.array_equal(world.object_pose(0), before)
+    assert p.getNumBodies(physicsClientId=world.client) == 2  # table and cup: the gripper is gone
+
+
+def test_execute_rejects_a_bad_action_before_touching_the_world(world):
+    with pytest.raises(ValueError, match="quaternion is zero"):
+        GraspExecutor(world).trial(np.array([0, 0, 0.05, 0, 0, 0, 0, 0.04]))
+    assert p.getNumBodies(physicsClientId=world.client) == 2
