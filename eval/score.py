@@ -1,0 +1,334 @@
+"""Turn a records file into metrics: `python -m eval.score RECORDS.jsonl [--out DIR]`.
+
+Prints, per category split (the paper's Table I: bottle, bottle+cup, mug) and overall, one row
+per estimator; with `--out` writes `metrics.json`, `table.md`, `curves.json` and NOCS-style AP
+curves (`curves_<estimator>.png`, `curves_mean.png`).
+
+metrics.json (DESIGN §8) is
+
+    {"splits":   {SPLIT: {ESTIMATOR: {COLUMN: value}}},
+     "per_category": {CATEGORY: {ESTIMATOR: {COLUMN: value}}},
+     "latency":  {SPLIT: {ESTIMATOR: {"n", "mean_s", "median_s"}}},
+     "paired":   {"reference": NAME, "estimators": {ESTIMATOR: {...}}}   (only with a reference)}
+
+SPLIT is `bottle`, `bottle_cup`, `mug`, `all`. A split is present only when some record falls in
+its categories, and an estimator row only when that estimator has a record there. COLUMN:
+`3D25 3D50 3D75 oIoU25 oIoU50 5deg2cm 5deg5cm 10deg2cm 10deg5cm 10deg10cm` (AP in percent: the
+mean over the split's categories that have ground truth; null if none has), `rot_err_deg`,
+`trans_err_cm` (means over records with both a ground truth and a prediction; null if none),
+`n_gt`, `n_pred`, and `grasp` = {n, success_rate, ci_low, ci_high} (fractions, Wilson 95 %),
+present only where grasps were recorded. "per_category" has the same columns per category
+(the only place a cup-only row appears). JSON has no NaN: undefined values are null.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from assets.categories import CATEGORIES
+from eval.ap import (CM_THRESHOLDS, DEGREE_THRESHOLDS, IOU_COLUMNS, IOU_THRESHOLDS, POSE_COLUMNS,
+                     average_precision, mean_ap)
+from eval.iou import iou_3d, iou_oriented
+from eval.records import read_records
+from eval.rotation import is_symmetric, rotation_error_deg, translation_error_cm
+from eval.stats import mcnemar_exact, paired_bootstrap, wilson_interval
+from eval.tables import report
+
+SPLITS: dict[str, tuple[str, ...]] = {"bottle": ("bottle",), "bottle_cup": ("bottle", "cup"),
+                                      "mug": ("mug",), "all": CATEGORIES}
+"""The paper's Table I category splits plus the overall one."""
+AP_COLUMNS = list(IOU_COLUMNS) + list(POSE_COLUMNS)
+COLUMNS = AP_COLUMNS + ["rot_err_deg", "trans_err_cm", "n_gt", "n_pred", "grasp"]
+DEFAULT_REFERENCE = "stereopose"
+
+
+@dataclass
+class ErrorTable:
+    """Per-record arrays (record order) with every error computed once."""
+
+    estimator: np.ndarray
+    category: np.ndarray
+    trial: list
+    """(scene, object) of each record; the pairing key of grasp comparisons."""
+    has_gt: np.ndarray
+    has_pred: np.ndarray
+    score: np.ndarray
+    rot_err: np.ndarray
+    """degrees; NaN unless the record has a ground truth and a prediction (also below)."""
+    trans_err: np.ndarray
+    """cm"""
+    iou3d: np.ndarray
+    oiou: np.ndarray
+    grasp: np.ndarray
+    """1 success, 0 failure, −1 no grasp recorded."""
+    latency: np.ndarray
+    """seconds; NaN when not measured."""
+
+
+def _stack(records, key, field, shape):
+    out = np.zeros((len(records),) + shape)
+    idx = [i for i, r in enumerate(records) if r[key] is not None]
+    if idx:
+        out[idx] = np.array([records[i][key][field] for i in idx], float)
+    return out
+
+
+def evaluate(records: list[dict], workers: int = 1) -> ErrorTable:
+    """Errors of validated records (see `eval.records`); `workers` > 1 computes oIoU in that
+    many processes."""
+    n = len(records)
+    has_gt = np.array([r["gt"] is not None for r in records], bool)
+    has_pred = np.array([r["pred"] is not None for r in records], bool)
+    category = np.array([r["category"] for r in records], dtype=str)
+    Rg, tg, eg = (_stack(records, "gt", f, s) for f, s in (("R", (3, 3)), ("t", (3,)), ("extents", (3,))))
+    Rp, tp, ep = (_stack(records, "pred", f, s) for f, s in (("R", (3, 3)), ("t", (3,)), ("extents", (3,))))
+    handle = np.array([bool(r["gt"]["handle_visible"]) if r["gt"] is not None else False for r in records], bool)
+    both = np.flatnonzero(has_gt & has_pred)
+    sym = is_symmetric(category[both], handle[both]) if len(both) else np.zeros(0, bool)
+    full = lambda values: _scatter(n, both, values)
+    args = (Rg[both], tg[both], eg[both], Rp[both], tp[both], ep[both])
+    return ErrorTable(
+        estimator=np.array([r["estimator"] for r in records], dtype=str),
+        category=category,
+        trial=[(r["scene"], r["object"]) for r in records],
+        has_gt=has_gt, has_pred=has_pred,
+        score=np.array([r["pred"]["score"] if r["pred"] is not None else np.nan for r in records], float),
+        rot_err=full(rotation_error_deg(Rg[both], Rp[both], sym)),
+        trans_err=full(translation_error_cm(tg[both], tp[both])),
+        iou3d=full(iou_3d(*args, symmetric=sym)),
+        oiou=full(iou_oriented(*args, symmetric=sym, workers=workers)),
+        grasp=np.array([-1 if r["grasp"] is None else int(r["grasp"]["success"]) for r in records], np.int8),
+        latency=np.array([np.nan if r["latency_s"] is None else r["latency_s"] for r in records], float),
+    )
+
+
+def _scatter(n, idx, values):
+    out = np.full(n, np.nan)
+    out[idx] = values
+    return out
+
+
+def _true_positives(table: ErrorTable, rows: np.ndarray) -> dict[str, np.ndarray]:
+    """Per AP column and curve, (T, len(rows)) booleans for the ranked records `rows` (with a
+    prediction). NaN errors (spurious predictions) compare false: always false positives."""
+    with np.errstate(invalid="ignore"):
+        iou3d, oiou = table.iou3d[rows], table.oiou[rows]
+        rot, trans = table.rot_err[rows], table.trans_err[rows]
+        out = {col: ((iou3d if kind == "iou3d" else oiou) >= thr)[None] for col, (kind, thr) in IOU_COLUMNS.items()}
+        out.update({col: ((rot <= deg) & (trans <= cm))[None] for col, (deg, cm) in POSE_COLUMNS.items()})
+        out["curve_iou3d"] = iou3d[None] >= IOU_THRESHOLDS[:, None]
+        out["curve_oiou"] = oiou[None] >= IOU_THRESHOLDS[:, None]
+        out["curve_rotation"] = rot[None] <= DEGREE_THRESHOLDS[:, None]     # translation unconstrained
+        out["curve_translation"] = trans[None] <= CM_THRESHOLDS[:, None]    # rotation unconstrained
+    return out
+
+
+def category_aps(table: ErrorTable, estimator: str, category: str) -> tuple[dict, dict]:
+    """(AP fractions per column, AP curves) of one estimator and category; NaN without ground truth."""
+    sel = (table.estimator == estimator) & (table.category == category)
+    n_gt = int(np.sum(sel & table.has_gt))
+    rows = np.flatnonzero(sel & table.has_pred)
+    aps, curves = {}, {}
+    for col, tp in _true_positives(table, rows).items():
+        ap = average_precision(table.score[rows], tp, n_gt)
+        if col.startswith("curve_"):
+            curves[col[6:]] = ap
+        else:
+            aps[col] = float(ap[0])
+    return aps, curves
+
+
+def _clean(x):
+    """float NaN -> None, numpy scalars -> Python, recursively (JSON has no NaN)."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _clean(x.tolist())
+    if isinstance(x, (float, np.floating)):
+        return None if not np.isfinite(x) else float(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def _grasp(outcomes: np.ndarray) -> dict | None:
+    done = outcomes[outcomes >= 0]
+    if not len(done):
+        return None
+    k, n = int(done.sum()), int(len(done))
+    lo, hi = wilson_interval(k, n)
+    return {"n": n, "success_rate": k / n, "ci_low": lo, "ci_high": hi}
+
+
+def _row(table: ErrorTable, sel: np.ndarray, aps_by_cat: dict) -> dict:
+    row = {col: 100.0 * mean_ap({c: a[col] for c, a in aps_by_cat.items()}) for col in AP_COLUMNS}
+    both = sel & table.has_gt & table.has_pred
+    row["rot_err_deg"] = float(np.mean(table.rot_err[both])) if both.any() else float("nan")
+    row["trans_err_cm"] = float(np.mean(table.trans_err[both])) if both.any() else float("nan")
+    row["n_gt"] = int(np.sum(sel & table.has_gt))
+    row["n_pred"] = int(np.sum(sel & table.has_pred))
+    grasp = _grasp(table.grasp[sel])
+    if grasp is not None:
+        row["grasp"] = grasp
+    return row
+
+
+def _latency(values: np.ndarray) -> dict:
+    v = values[np.isfinite(values)]
+    return {"n": int(len(v)), "mean_s": float(np.mean(v)) if len(v) else float("nan"),
+            "median_s": float(np.median(v)) if len(v) else float("nan")}
+
+
+def paired_grasp(table: ErrorTable, a: str, b: str, n_boot: int = 10000, seed: int = 0) -> dict:
+    """Grasp outcomes of estimators `a` and `b` on the (scene, object) trials both attempted
+    (ground-truth records with a grasp): McNemar exact test and paired bootstrap of rate(b) − rate(a)."""
+    def outcomes(est):
+        rows = np.flatnonzero((table.estimator == est) & table.has_gt & (table.grasp >= 0))
+        return {table.trial[i]: bool(table.grasp[i]) for i in rows}
+    oa, ob = outcomes(a), outcomes(b)
+    common = [k for k in oa if k in ob]
+    xa = np.array([oa[k] for k in common], bool)
+    xb = np.array([ob[k] for k in common], bool)
+    mc = mcnemar_exact(xb, xa)
+    bs = paired_bootstrap(xb, xa, n_boot=n_boot, seed=seed)
+    return {"n": len(common),
+            "rate_reference": float(xa.mean()) if len(common) else float("nan"),
+            "rate_estimator": float(xb.mean()) if len(common) else float("nan"),
+            "only_reference": mc["only_b"], "only_estimator": mc["only_a"], "p_mcnemar": mc["p_value"],
+            "diff": bs["diff"], "ci_low": bs["ci_low"], "ci_high": bs["ci_high"], "p_bootstrap": bs["p_value"],
+            "n_boot": n_boot}
+
+
+@dataclass
+class Scores:
+    metrics: dict
+    """The metrics.json content."""
+    curves: dict
+    """curves.json: {"thresholds": {"iou", "degrees", "cm"}, "estimators": {ESTIMATOR: {CATEGORY:
+    {kind: AP % per threshold}}}} with kind iou3d, oiou (IoU thresholds), rotation (degrees,
+    translation unconstrained), translation (cm, rotation unconstrained)."""
+    table: ErrorTable
+
+
+def score(records: list[dict], reference: str | None = None, workers: int = 1) -> Scores:
+    """Score validated records. `reference`: the estimator the others are compared with on grasp
+    success (paired); default `stereopose` when present, else no comparison."""
+    table = evaluate(records, workers=workers)
+    estimators = list(dict.fromkeys(table.estimator.tolist()))
+    cats_present = [c for c in CATEGORIES if np.any(table.category == c)]
+    per_cat_aps, curves = {}, {}
+    for est in estimators:
+        curves[est] = {}
+        for c in cats_present:
+            per_cat_aps[est, c], cv = category_aps(table, est, c)
+            if np.any((table.estimator == est) & (table.category == c) & table.has_gt):
+                curves[est][c] = {k: 100.0 * v for k, v in cv.items()}
+    metrics: dict = {"splits": {}, "per_category": {}, "latency": {}}
+    groups = [("splits", s, cats) for s, cats in SPLITS.items()] + [("per_category", c, (c,)) for c in cats_present]
+    for key, name, cats in groups:
+        in_split = np.isin(table.category, cats)
+        if not in_split.any():
+            continue
+        metrics[key][name] = {}
+        if key == "splits":
+            metrics["latency"][name] = {}
+        for est in estimators:
+            sel = in_split & (table.estimator == est)
+            if not sel.any():
+                continue
+            aps = {c: per_cat_aps[est, c] for c in cats if np.any(sel & table.has_gt & (table.category == c))}
+            metrics[key][name][est] = _row(table, sel, aps)
+            if key == "splits":
+                metrics["latency"][name][est] = _latency(table.latency[sel])
+    if reference is None and DEFAULT_REFERENCE in estimators:
+        reference = DEFAULT_REFERENCE
+    if reference is not None:
+        if reference not in estimators:
+            raise ValueError(f"reference estimator {reference!r} has no records; estimators: {', '.join(estimators)}")
+        metrics["paired"] = {"reference": reference, "trials": "records with a ground truth and a grasp, "
+                             "matched by (scene, object)",
+                             "estimators": {e: paired_grasp(table, reference, e) for e in estimators if e != reference}}
+    curves = {"thresholds": {"iou": IOU_THRESHOLDS, "degrees": DEGREE_THRESHOLDS, "cm": CM_THRESHOLDS},
+              "estimators": curves}
+    return Scores(_clean(metrics), _clean(curves), table)
+
+
+def score_records(records: list[dict], reference: str | None = None, workers: int = 1) -> dict:
+    """The metrics.json dictionary of validated records (see the module docstring).
+
+    `workers` > 1 starts that many processes for oIoU on large inputs ("spawn": a calling
+    script needs the usual `if __name__ == "__main__":` guard)."""
+    return score(records, reference=reference, workers=workers).metrics
+
+
+def default_workers(cap: int = 8) -> int:
+    """The CPUs this process may use, at most `cap`."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        n = os.cpu_count() or 1
+    return max(1, min(cap, n))
+
+
+def write_outputs(scores: Scores, out: str | os.PathLike) -> list[Path]:
+    """Write metrics.json, table.md, curves.json and the curve PNGs to `out`; returns the paths."""
+    from eval.plots import plot_curves, plot_mean_curves  # matplotlib only when plotting
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / "metrics.json", out / "table.md", out / "curves.json"]
+    paths[0].write_text(json.dumps(scores.metrics, indent=1, allow_nan=False) + "\n")
+    paths[1].write_text("# Pose and grasp metrics\n\n" + report(scores.metrics, markdown=True))
+    paths[2].write_text(json.dumps(scores.curves, allow_nan=False) + "\n")
+    for est, per_cat in scores.curves["estimators"].items():
+        if per_cat:
+            paths.append(plot_curves(per_cat, scores.curves["thresholds"], out / f"curves_{_safe(est)}.png", est))
+    paths.append(plot_mean_curves(scores.curves, out / "curves_mean.png"))
+    return paths
+
+
+def _safe(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m eval.score", description=__doc__.split("\n\n")[0])
+    parser.add_argument("records", help="JSON Lines records file (eval.records format)")
+    parser.add_argument("--out", help="directory for metrics.json, table.md, curves.json and PNG curves")
+    parser.add_argument("--reference", help="estimator to compare grasp success against "
+                        f"(default: {DEFAULT_REFERENCE} when present)")
+    parser.add_argument("--workers", type=int, default=None, help="processes for oIoU (default: the CPUs available)")
+    parser.add_argument("--markdown", action="store_true", help="print markdown tables")
+    args = parser.parse_args(argv)
+    t0 = time.perf_counter()
+    try:
+        records = read_records(args.records)
+    except (OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    t_read = time.perf_counter() - t0
+    try:
+        scores = score(records, reference=args.reference, workers=args.workers or default_workers())
+    except ValueError as e:  # an unknown --reference
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    t_score = time.perf_counter() - t0 - t_read
+    print(report(scores.metrics, markdown=args.markdown), end="")
+    print(f"\n{len(records)} records from {args.records}: read {t_read:.1f} s, scored {t_score:.1f} s")
+    if args.out:
+        paths = write_outputs(scores, args.out)
+        print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
