@@ -59,7 +59,7 @@ def run(categories: list[str], noises: list[NoiseLevel], trials: int, seed: int,
                     outcome = run_trial(executor, 0, T_wc, truth, noise, seed=int(rng.integers(2**31)))
                     records.append({"category": category, "trial": trial, "noise": noise.label,
                                     "success": outcome.success, "reason": outcome.reason, "kind": outcome.kind,
-                                    "candidates": outcome.candidates, "wall_time": outcome.wall_time,
+                                    "candidates": outcome.candidates, "wall_time": outcome.wall_time, "detail": outcome.detail,
                                     "reset_time": reset_time, "scene_ok": report.ok})
                     bar.update()
                 world.discard_state(state)

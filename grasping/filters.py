@@ -1,8 +1,9 @@
 """Collision filters for posed grasp candidates (pure functions of boxes and poses).
 
 A candidate is tested with the gripper open to its width and swept along its whole approach
-(`pregrasp_distance` back along -z), against the table plane, the other objects' estimated boxes,
-and the target's own estimated box (for the palm only: the fingers are meant to enter it).
+(`pregrasp_distance` back along -z), against the table plane, the other objects' estimated shapes
+(`grasping.shapes`: boxes, or prisms for symmetric objects) and the target's own estimated shape
+(for the palm only: the fingers are meant to enter it).
 """
 from __future__ import annotations
 
@@ -10,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from grasping.action import in_workspace
 from grasping.config import GripperConfig, Workspace
-from grasping.geometry import Box, boxes_overlap, gripper_boxes
+from grasping.geometry import gripper_boxes_many
+from grasping.shapes import Polytope, boxes_hit_polytope
 
 
 @dataclass(frozen=True)
@@ -24,54 +25,65 @@ class FilterConfig:
     max_upward: float = 0.1
     """Largest upward component of the approach direction (0 = horizontal; "not from below")."""
     other_margin: float = 0.005
-    """Other objects' estimated boxes are grown by this much (m)."""
+    """Other objects' estimated shapes are grown by this much (m)."""
     palm_margin: float = 0.002
-    """The target's estimated box is grown by this much for the palm test (m)."""
+    """The target's estimated shape is grown by this much for the palm test (m)."""
     pregrasp_distance: float = 0.10
     """Length of the approach to sweep (m); must match `ExecutionConfig.pregrasp_distance`."""
 
 
-def from_below(T_world_tcp: np.ndarray, config: FilterConfig) -> bool:
-    """Whether the approach direction (TCP z) points upward by more than `max_upward`."""
-    return bool(T_world_tcp[2, 2] > config.max_upward)
+def _hits(centres: np.ndarray, Rs: np.ndarray, halves: np.ndarray, shapes: list[Polytope],
+          margin: float) -> np.ndarray:
+    """(N,) whether any part of each of N gripper poses overlaps any of `shapes` grown by `margin`."""
+    n, parts = centres.shape[:2]
+    flat_c = centres.reshape(n * parts, 3)
+    flat_R = np.repeat(Rs, parts, axis=0)
+    flat_h = halves.reshape(n * parts, 3)
+    hit = np.zeros(n * parts, bool)
+    for shape in shapes:
+        hit |= boxes_hit_polytope(flat_c, flat_R, flat_h, shape, margin)
+    return hit.reshape(n, parts).any(axis=1)
 
 
-def hits_table(boxes: dict[str, Box], config: FilterConfig) -> bool:
-    """Whether any gripper box dips below `table_margin`."""
-    return any(box.lowest_z() < config.table_margin for box in boxes.values())
+def rejections(T_world_tcp: np.ndarray, widths: np.ndarray, target: Polytope, others: list[Polytope],
+               config: FilterConfig = FilterConfig(), gripper: GripperConfig = GripperConfig(),
+               workspace: Workspace = Workspace()) -> list[str | None]:
+    """Why each of N posed candidates (N, 4, 4) is rejected, in test order "from_below" (approach
+    points up), "workspace" (TCP or pre-grasp outside), "table" (a part dips below `table_margin`),
+    "self" (the palm enters the target's shape), "others" (a part enters another object's shape); None
+    for a candidate that passes."""
+    T = np.asarray(T_world_tcp, float)
+    widths = np.asarray(widths, float)
+    n = len(T)
+    reasons: list[str | None] = [None] * n
+    pre = T[:, :3, 3] - config.pregrasp_distance * T[:, :3, 2]
+    low, high = np.asarray(workspace.low) - 1e-6, np.asarray(workspace.high) + 1e-6
+    inside = np.all((T[:, :3, 3] >= low) & (T[:, :3, 3] <= high) & (pre >= low) & (pre <= high), axis=1)
+    centres, Rs, halves = gripper_boxes_many(T, widths, gripper, sweep=config.pregrasp_distance)
+    lowest = centres[:, :, 2] - np.einsum("nk,npk->np", np.abs(Rs[:, 2, :]), halves)
+    tests = [("from_below", T[:, 2, 2] > config.max_upward), ("workspace", ~inside),
+             ("table", lowest.min(axis=1) < config.table_margin),
+             ("self", _hits(centres[:, :1], Rs, halves[:, :1], [target], config.palm_margin)),
+             ("others", _hits(centres, Rs, halves, others, config.other_margin))]
+    for name, failed in tests:
+        for i in np.flatnonzero(failed):
+            if reasons[i] is None:
+                reasons[i] = name
+    return reasons
 
 
-def hits_others(boxes: dict[str, Box], others: list[Box], margin: float) -> bool:
-    """Whether any gripper box overlaps another object's box grown by `margin`."""
-    return any(boxes_overlap(box, other.inflated(margin)) for box in boxes.values() for other in others)
-
-
-def palm_hits_target(boxes: dict[str, Box], target: Box, config: FilterConfig) -> bool:
-    """Whether the swept palm enters the target's own box."""
-    return boxes_overlap(boxes["palm"], target.inflated(config.palm_margin))
-
-
-def rejection(T_world_tcp: np.ndarray, width: float, target: Box, others: list[Box],
+def rejection(T_world_tcp: np.ndarray, width: float, target: Polytope, others: list[Polytope],
               config: FilterConfig = FilterConfig(), gripper: GripperConfig = GripperConfig(),
               workspace: Workspace = Workspace()) -> str | None:
-    """Why a posed candidate is rejected ("from_below", "workspace", "table", "self", "others"), or None."""
-    if from_below(T_world_tcp, config):
-        return "from_below"
-    pre = T_world_tcp[:3, 3] - config.pregrasp_distance * T_world_tcp[:3, 2]
-    if not (in_workspace(T_world_tcp[:3, 3], workspace) and in_workspace(pre, workspace)):
-        return "workspace"
-    boxes = gripper_boxes(T_world_tcp, width, gripper, sweep=config.pregrasp_distance)
-    if hits_table(boxes, config):
-        return "table"
-    if palm_hits_target(boxes, target, config):
-        return "self"
-    if hits_others(boxes, others, config.other_margin):
-        return "others"
-    return None
+    """`rejections` of a single candidate."""
+    return rejections(np.asarray(T_world_tcp, float)[None], [width], target, others, config, gripper, workspace)[0]
 
 
-def clearance_levels(T_world_tcp: np.ndarray, width: float, others: list[Box], margins: tuple[float, ...],
-                     gripper: GripperConfig = GripperConfig(), sweep: float = 0.10) -> int:
-    """How many of the increasing `margins` the swept gripper keeps from every other box."""
-    boxes = gripper_boxes(T_world_tcp, width, gripper, sweep=sweep)
-    return sum(1 for m in margins if not hits_others(boxes, others, m))
+def clearance_levels(T_world_tcp: np.ndarray, widths: np.ndarray, others: list[Polytope], margins: tuple[float, ...],
+                     gripper: GripperConfig = GripperConfig(), sweep: float = 0.10) -> np.ndarray:
+    """(N,) how many of the `margins` each swept gripper pose (N, 4, 4) keeps from every other box."""
+    centres, Rs, halves = gripper_boxes_many(np.asarray(T_world_tcp, float), widths, gripper, sweep=sweep)
+    kept = np.zeros(len(centres), int)
+    for m in margins:
+        kept += ~_hits(centres, Rs, halves, others, m)
+    return kept

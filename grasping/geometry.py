@@ -1,6 +1,7 @@
-"""Oriented boxes for collision filtering: the gripper's parts and the estimated objects.
+"""The gripper's parts as oriented boxes, for collision filtering (pure functions).
 
-Pure functions; a box is `Box(centre (3,), R (3, 3) box-to-world, half (3,) half sizes)`.
+A box is `Box(centre (3,), R (3, 3) box-to-world, half (3,) half sizes)`; the batched form is three
+arrays with a leading candidate axis.
 """
 from __future__ import annotations
 
@@ -36,45 +37,38 @@ class Box:
         return float(self.centre[2] - np.abs(self.R[2]) @ self.half)
 
 
-def boxes_overlap(a: Box, b: Box) -> bool:
-    """Separating-axis test of two oriented boxes (touching counts as overlap)."""
-    axes = [a.R[:, i] for i in range(3)] + [b.R[:, i] for i in range(3)]
-    axes += [np.cross(a.R[:, i], b.R[:, j]) for i in range(3) for j in range(3)]
-    d = b.centre - a.centre
-    for axis in axes:
-        n = np.linalg.norm(axis)
-        if n < 1e-9:
-            continue  # parallel edges: covered by the face axes
-        axis = axis / n
-        ra = np.abs(a.R.T @ axis) @ a.half
-        rb = np.abs(b.R.T @ axis) @ b.half
-        if abs(d @ axis) > ra + rb:
-            return False
-    return True
+PARTS = ("palm", "finger_a", "finger_b")
+"""Gripper parts, in the order of the batched arrays."""
 
 
-def object_box(T_world_object: np.ndarray, extents) -> Box:
-    """The tight box of an object at a canonical pose (centre = canonical origin)."""
-    T = np.asarray(T_world_object, float)
-    return Box(T[:3, 3].copy(), T[:3, :3].copy(), 0.5 * np.asarray(extents, float))
+def gripper_boxes_many(T_world_tcp: np.ndarray, widths: np.ndarray, config: GripperConfig = GripperConfig(),
+                       sweep: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Boxes of N gripper poses (N, 4, 4) open to `widths` (N,), each part swept `sweep` back along
+    -z (the volume passed through on an approach of that length ending at the pose).
+
+    Returns centres (N, 3, 3), rotations (N, 3, 3) (shared by the parts) and halves (N, 3, 3), the
+    second axis running over `PARTS`.
+    """
+    c = config
+    T = np.asarray(T_world_tcp, float)
+    w = np.asarray(widths, float)
+    n = len(T)
+    local = np.zeros((n, 3, 3))
+    local[:, 0, 2] = -(c.finger_back + 0.5 * c.palm_size[2])
+    finger_x = 0.5 * w + 0.5 * c.finger_thickness
+    local[:, 1, 0], local[:, 2, 0] = finger_x, -finger_x
+    local[:, 1:, 2] = c.tip_beyond_tcp - 0.5 * c.finger_length
+    local[:, :, 2] -= 0.5 * sweep
+    halves = np.empty((n, 3, 3))
+    halves[:, 0] = 0.5 * np.array(c.palm_size)
+    halves[:, 1:] = 0.5 * np.array([c.finger_thickness, c.finger_width, c.finger_length])
+    halves[:, :, 2] += 0.5 * sweep
+    centres = np.einsum("nij,npj->npi", T[:, :3, :3], local) + T[:, None, :3, 3]
+    return centres, T[:, :3, :3], halves
 
 
 def gripper_boxes(T_world_tcp: np.ndarray, width: float, config: GripperConfig = GripperConfig(),
                   sweep: float = 0.0) -> dict[str, Box]:
-    """Palm and finger boxes with the fingers open to `width`, each swept `sweep` back along -z
-    (the volume passed through on an approach of that length ending at `T_world_tcp`)."""
-    c = config
-    parts = {
-        "palm": ((0.0, 0.0, -(c.finger_back + 0.5 * c.palm_size[2])), c.palm_size),
-        "finger_a": ((0.5 * width + 0.5 * c.finger_thickness, 0.0, c.tip_beyond_tcp - 0.5 * c.finger_length),
-                     (c.finger_thickness, c.finger_width, c.finger_length)),
-        "finger_b": ((-0.5 * width - 0.5 * c.finger_thickness, 0.0, c.tip_beyond_tcp - 0.5 * c.finger_length),
-                     (c.finger_thickness, c.finger_width, c.finger_length)),
-    }
-    T = np.asarray(T_world_tcp, float)
-    boxes = {}
-    for name, (centre, size) in parts.items():
-        centre = np.array(centre) - np.array([0.0, 0.0, 0.5 * sweep])
-        half = 0.5 * (np.array(size) + np.array([0.0, 0.0, sweep]))
-        boxes[name] = Box(T[:3, :3] @ centre + T[:3, 3], T[:3, :3].copy(), half)
-    return boxes
+    """Palm and finger boxes of one gripper pose open to `width` (see `gripper_boxes_many`)."""
+    centres, Rs, halves = gripper_boxes_many(np.asarray(T_world_tcp, float)[None], np.array([width]), config, sweep)
+    return {name: Box(centres[0, k], Rs[0].copy(), halves[0, k]) for k, name in enumerate(PARTS)}

@@ -17,8 +17,8 @@ import numpy as np
 
 from grasping.action import make_action
 from grasping.config import GripperConfig, Workspace
-from grasping.filters import FilterConfig, clearance_levels, rejection
-from grasping.geometry import object_box
+from grasping.filters import FilterConfig, clearance_levels, rejections
+from grasping.shapes import object_polytope
 from grasping.templates import TemplateConfig, category_templates
 from perception.api import PoseEstimate
 
@@ -103,29 +103,34 @@ def plan_grasps(estimate: PoseEstimate, T_world_camera: np.ndarray, others: list
     """Collision-free grasps of the estimated object, best first ([] when every template is rejected).
 
     `estimate` and `others` are in the left-camera frame whose world pose is `T_world_camera`;
-    `others` are the other objects' estimates (their boxes are obstacles). ValueError for an
+    `others` are the other objects' estimates (their boxes, or prisms for symmetric ones, are obstacles). ValueError for an
     unusable estimate or camera pose.
     """
     T_wc = _check(estimate, T_world_camera)
     T_wo = world_pose(estimate, T_wc)
-    target = object_box(T_wo, estimate.extents)
-    obstacles = [object_box(world_pose(o, T_wc), o.extents) for o in others if not o.problems()]
+    target = object_polytope(estimate.category, T_wo, estimate.extents)
+    obstacles = [object_polytope(o.category, world_pose(o, T_wc), o.extents) for o in others if not o.problems()]
     r = config.ranking
+    templates = category_templates(estimate.category, estimate.extents, config.templates)
+    poses = np.einsum("ij,njk->nik", T_wo, np.stack([t.T_object_tcp for t in templates]))
+    widths = np.array([t.width for t in templates])
+    keep = [i for i, why in enumerate(rejections(poses, widths, target, obstacles, config.filters, config.gripper,
+                                                  config.workspace)) if why is None]
+    if not keep:
+        return []
+    kept = clearance_levels(poses[keep], widths[keep], obstacles, r.clearance_margins, config.gripper,
+                            config.filters.pregrasp_distance)
     grasps = []
-    for template in category_templates(estimate.category, estimate.extents, config.templates):
-        T = T_wo @ template.T_object_tcp
-        if rejection(T, template.width, target, obstacles, config.filters, config.gripper, config.workspace):
-            continue
-        score = r.top_down * -T[2, 2] + r.kind_bonus.get(template.kind, 0.0)
-        if template.kind == "side":
-            score -= r.height * abs(template.height - r.preferred_height[estimate.category])
-        score -= r.width * max(0.0, template.object_width - r.comfortable_width) * 100.0
-        spare = 0.5 * (template.width - template.object_width)
+    for i, levels in zip(keep, kept):
+        t, T = templates[i], poses[i]
+        score = r.top_down * -T[2, 2] + r.kind_bonus.get(t.kind, 0.0)
+        if t.kind == "side":
+            score -= r.height * abs(t.height - r.preferred_height[estimate.category])
+        score -= r.width * max(0.0, t.object_width - r.comfortable_width) * 100.0
+        spare = 0.5 * (t.width - t.object_width)
         score += r.spare * min(1.0, max(0.0, spare) / r.full_spare)
-        kept = clearance_levels(T, template.width, obstacles, r.clearance_margins, config.gripper,
-                                config.filters.pregrasp_distance)
-        score += r.clearance * kept / max(1, len(r.clearance_margins))
-        grasps.append(Grasp(T, template.width, float(score), template.kind, estimate.slot, estimate.category))
+        score += r.clearance * levels / max(1, len(r.clearance_margins))
+        grasps.append(Grasp(T, t.width, float(score), t.kind, estimate.slot, estimate.category))
     grasps.sort(key=lambda g: -g.score)  # stable: ties keep template order
     return grasps
 

@@ -5,7 +5,7 @@ handle along +x. A template is a TCP pose in that frame (z = approach, x = closi
 opening to use. Families:
 
 - bottle "side" (fully open, and open a little beyond the diameter): TCP on the axis at body heights below the shoulder, approaching horizontally
-  from every azimuth, the fingers closing across the diameter;
+  from every azimuth (and tilted along the axis), the fingers closing across the diameter;
 - cup "side" (same, over the cup's height) and "rim": top-down, one finger inside the wall;
 - mug "side" (approach from the side opposite the handle), "rim" (away from the handle) and
   "handle" (closing across the handle's outer bar, approached from outside at three elevations).
@@ -33,6 +33,10 @@ class TemplateConfig:
     """Side grasp heights of a cup."""
     mug_heights: tuple[float, ...] = (0.4, 0.55)
     """Side grasp heights of a mug's body."""
+    side_tilts_deg: tuple[float, ...] = (0.0, 25.0, -25.0)
+    """Side approaches tilted along the axis by these angles (positive: from the top end's side);
+    the fingers still close across the diameter. For a lying bottle these are top-down grasps
+    pitched along the bottle."""
     azimuths: int = 24
     """Azimuths sampled around symmetric objects (side and rim families)."""
     mug_side_azimuths_deg: tuple[float, ...] = (135.0, 157.5, 180.0, 202.5, 225.0)
@@ -92,13 +96,16 @@ def _radial(angle: float) -> np.ndarray:
 def _side(extents, heights, angles, axis_x, diameter, config) -> list[GraspTemplate]:
     out = []
     widths = sorted({MAX_OPENING, min(MAX_OPENING, diameter + 2 * config.side_clearance)}, reverse=True)
+    up = np.array([0.0, 1.0, 0.0])
     for h in heights:
         centre = np.array([axis_x, -0.5 * extents[1] + h * extents[1], 0.0])
         for a in angles:
             outward = _radial(a)  # pre-grasp side
-            closing = np.cross([0.0, 1.0, 0.0], outward)
-            for width in widths:
-                out.append(GraspTemplate("side", tcp_pose(centre, -outward, closing), width, diameter, h))
+            closing = np.cross(up, outward)
+            for tilt in np.deg2rad(config.side_tilts_deg):
+                approach = -np.cos(tilt) * outward - np.sin(tilt) * up
+                for width in widths:
+                    out.append(GraspTemplate("side", tcp_pose(centre, approach, closing), width, diameter, h))
     return out
 
 

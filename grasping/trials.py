@@ -113,6 +113,8 @@ class TrialOutcome:
     """Grasps that passed the filters."""
     wall_time: float
     """Seconds of the grasp attempt."""
+    detail: str = ""
+    """The attempt's failure specifics."""
 
 
 def run_trial(executor: GraspExecutor, target: int, T_world_camera: np.ndarray, truth: list[dict],
@@ -127,5 +129,6 @@ def run_trial(executor: GraspExecutor, target: int, T_world_camera: np.ndarray, 
         return TrialOutcome(False, "no_grasp", None, 0, 0.0)
     result = executor.trial(grasp_to_action(grasps[0]))
     if result.success and result.object_index != target:
-        return TrialOutcome(False, "wrong_object", grasps[0].kind, len(grasps), result.wall_time)
-    return TrialOutcome(result.success, result.reason, grasps[0].kind, len(grasps), result.wall_time)
+        return TrialOutcome(False, "wrong_object", grasps[0].kind, len(grasps), result.wall_time,
+                            f"lifted object {result.object_index}")
+    return TrialOutcome(result.success, result.reason, grasps[0].kind, len(grasps), result.wall_time, result.detail)

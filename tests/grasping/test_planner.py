@@ -6,8 +6,9 @@ from envs.physics_placement import Y_ALONG_X, Y_UP
 from envs.physics_transforms import invert, make_pose, rotation_about
 from grasping.action import parse_action
 from grasping.filters import FilterConfig, rejection
-from grasping.geometry import boxes_overlap, gripper_boxes, object_box
+from grasping.geometry import gripper_boxes
 from grasping.planner import grasp_to_action, plan_grasps
+from grasping.shapes import boxes_hit_polytope, object_polytope
 from grasping.templates import category_templates
 from perception.api import PoseEstimate
 
@@ -29,7 +30,7 @@ def test_grasps_through_the_table_are_filtered_out():
     T_lying = make_pose(rotation_about([0, 0, 1], 0.3) @ Y_ALONG_X, [0.0, 0.0, 0.5 * BOTTLE[0]])
     estimate = _estimate("bottle", BOTTLE, T_lying)
     posed = [T_lying @ t.T_object_tcp for t in category_templates("bottle", BOTTLE)]
-    target = object_box(T_lying, BOTTLE)
+    target = object_polytope("bottle", T_lying, BOTTLE)
     reasons = [rejection(T, 0.08, target, []) for T in posed]
     assert "table" in reasons and "from_below" in reasons
     grasps = plan_grasps(estimate, T_WORLD_CAMERA)
@@ -47,9 +48,11 @@ def test_grasps_avoid_the_other_objects_boxes():
     other = _estimate("bottle", BOTTLE, T_other, slot=2)
     crowded = plan_grasps(_estimate("cup", CUP, T_cup), T_WORLD_CAMERA, [other])
     assert 0 < len(crowded) < len(alone)
-    obstacle = object_box(T_other, BOTTLE).inflated(FilterConfig().other_margin)
+    obstacle = object_polytope("bottle", T_other, BOTTLE)
     for g in crowded:
-        assert not any(boxes_overlap(box, obstacle) for box in _swept(g).values())
+        for box in _swept(g).values():
+            assert not boxes_hit_polytope(box.centre[None], box.R[None], box.half[None], obstacle,
+                                          FilterConfig().other_margin)[0]
 
 
 def test_planning_is_independent_of_the_camera_frame():

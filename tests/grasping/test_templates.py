@@ -23,10 +23,11 @@ def test_posed_cup_side_templates_put_the_pads_across_the_diameter():
     config = TemplateConfig()
     side = [t for t in category_templates("cup", CUP_EXTENTS, config) if t.kind == "side"]
     openings = {MAX_OPENING, min(MAX_OPENING, CUP_EXTENTS[0] + 2 * config.side_clearance)}
-    assert len(side) == len(openings) * len(config.cup_heights) * config.azimuths
+    assert len(side) == len(openings) * len(config.cup_heights) * config.azimuths * len(config.side_tilts_deg)
     for t in side:
         T = T_world_cup @ t.T_object_tcp
-        assert abs(T[2, 2]) < 1e-9                            # horizontal approach ...
+        tilts = -np.sin(np.deg2rad(config.side_tilts_deg))
+        assert np.min(np.abs(T[2, 2] - tilts)) < 1e-9          # horizontal or tilted along the axis ...
         assert abs(T[2, 0]) < 1e-9                            # ... closing across the vertical axis
         assert np.hypot(*(T[:2, 3] - centre[:2])) < 1e-9      # TCP on the axis
         expected_z = centre[2] - 0.5 * CUP_EXTENTS[1] + t.height * CUP_EXTENTS[1]

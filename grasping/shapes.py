@@ -1,0 +1,83 @@
+"""Convex obstacle shapes of estimated objects, and their overlap test against gripper boxes.
+
+A symmetric object (bottle, cup) is a regular prism around its y axis circumscribing the cylinder
+of the box's width and height: its estimated rotation about y is arbitrary, and a box turned by
+45 degrees would stick out by 41 % of the radius. A mug is its oriented tight box.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from assets.categories import SYMMETRIC
+
+
+@dataclass(frozen=True)
+class Polytope:
+    """A convex polytope in the world, described for separating-axis tests."""
+
+    vertices: np.ndarray
+    """(V, 3) vertices (m)."""
+    normals: np.ndarray
+    """(F, 3) unit face normal directions (one per parallel pair suffices)."""
+    edges: np.ndarray
+    """(E, 3) unit edge directions (one per parallel set)."""
+
+
+def box_polytope(T_world_object: np.ndarray, extents) -> Polytope:
+    """The tight box of `extents` (3,) centred on the canonical origin at a world pose."""
+    T = np.asarray(T_world_object, float)
+    half = 0.5 * np.asarray(extents, float)
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+    vertices = (signs * half) @ T[:3, :3].T + T[:3, 3]
+    axes = T[:3, :3].T.copy()
+    return Polytope(vertices, axes, axes)
+
+
+def prism_polytope(T_world_object: np.ndarray, radius: float, height: float, sides: int = 12) -> Polytope:
+    """Regular `sides`-gon prism about the canonical y axis, circumscribing a cylinder of `radius`."""
+    if sides < 4 or sides % 2:
+        raise ValueError(f"prism needs an even number of sides >= 4, got {sides}")
+    T = np.asarray(T_world_object, float)
+    corner = radius / np.cos(np.pi / sides)
+    angles = 2 * np.pi * np.arange(sides) / sides
+    ring = np.stack([corner * np.cos(angles), np.zeros(sides), corner * np.sin(angles)], 1)
+    local = np.concatenate([ring + [0.0, -0.5 * height, 0.0], ring + [0.0, 0.5 * height, 0.0]])
+    half_turn = angles[: sides // 2] + np.pi / sides
+    side_normals = np.stack([np.cos(half_turn), np.zeros(sides // 2), np.sin(half_turn)], 1)
+    rim_edges = np.stack([-np.sin(half_turn), np.zeros(sides // 2), np.cos(half_turn)], 1)
+    axis = np.array([[0.0, 1.0, 0.0]])
+    R = T[:3, :3]
+    return Polytope(local @ R.T + T[:3, 3], np.concatenate([side_normals, axis]) @ R.T,
+                    np.concatenate([rim_edges, axis]) @ R.T)
+
+
+def object_polytope(category: str, T_world_object: np.ndarray, extents) -> Polytope:
+    """Obstacle shape of an (estimated) object: a prism for symmetric categories, else its box."""
+    extents = np.asarray(extents, float)
+    if SYMMETRIC.get(category, False):
+        return prism_polytope(T_world_object, 0.5 * max(extents[0], extents[2]), extents[1])
+    return box_polytope(T_world_object, extents)
+
+
+def boxes_hit_polytope(centres: np.ndarray, Rs: np.ndarray, halves: np.ndarray, poly: Polytope,
+                       margin: float = 0.0) -> np.ndarray:
+    """(M,) whether each of M boxes (centres (M, 3), Rs (M, 3, 3) axes as columns, halves (M, 3))
+    overlaps `poly` grown by `margin` (every projection interval widened by `margin`).
+
+    Separating-axis test over the box faces, the polytope faces and all box-edge x polytope-edge
+    cross products; touching counts as overlap.
+    """
+    m = len(centres)
+    face_a = np.swapaxes(np.asarray(Rs, float), 1, 2)                          # (M, 3, 3)
+    crosses = np.cross(face_a[:, :, None, :], poly.edges[None, None, :, :]).reshape(m, -1, 3)
+    axes = np.concatenate([face_a, np.broadcast_to(poly.normals, (m, *poly.normals.shape)), crosses], axis=1)
+    norms = np.linalg.norm(axes, axis=2)
+    valid = norms > 1e-9
+    axes = axes / np.where(valid, norms, 1.0)[..., None]
+    reach = np.einsum("mnk,mk->mn", np.abs(np.einsum("mnc,mck->mnk", axes, Rs)), halves)
+    centre = np.einsum("mnc,mc->mn", axes, centres)
+    projected = np.einsum("mnc,vc->mnv", axes, poly.vertices)
+    separated = (centre - reach > projected.max(axis=2) + margin) | (centre + reach < projected.min(axis=2) - margin)
+    return ~np.any(valid & separated, axis=1)
