@@ -13,7 +13,7 @@ import numpy as np
 
 from grasping.config import GripperConfig, Workspace
 from grasping.geometry import gripper_boxes_many
-from grasping.shapes import Polytope, boxes_hit_polytope
+from grasping.shapes import Polytope, separation
 
 
 @dataclass(frozen=True)
@@ -32,17 +32,16 @@ class FilterConfig:
     """Length of the approach to sweep (m); must match `ExecutionConfig.pregrasp_distance`."""
 
 
-def _hits(centres: np.ndarray, Rs: np.ndarray, halves: np.ndarray, shapes: list[Polytope],
-          margin: float) -> np.ndarray:
-    """(N,) whether any part of each of N gripper poses overlaps any of `shapes` grown by `margin`."""
+def _gap(centres: np.ndarray, Rs: np.ndarray, halves: np.ndarray, shapes: list[Polytope]) -> np.ndarray:
+    """(N,) smallest separation gap (m) between any part of each of N gripper poses and `shapes`."""
     n, parts = centres.shape[:2]
     flat_c = centres.reshape(n * parts, 3)
     flat_R = np.repeat(Rs, parts, axis=0)
     flat_h = halves.reshape(n * parts, 3)
-    hit = np.zeros(n * parts, bool)
+    gap = np.full(n * parts, np.inf)
     for shape in shapes:
-        hit |= boxes_hit_polytope(flat_c, flat_R, flat_h, shape, margin)
-    return hit.reshape(n, parts).any(axis=1)
+        gap = np.minimum(gap, separation(flat_c, flat_R, flat_h, shape))
+    return gap.reshape(n, parts).min(axis=1)
 
 
 def rejections(T_world_tcp: np.ndarray, widths: np.ndarray, target: Polytope, others: list[Polytope],
@@ -54,21 +53,25 @@ def rejections(T_world_tcp: np.ndarray, widths: np.ndarray, target: Polytope, ot
     for a candidate that passes."""
     T = np.asarray(T_world_tcp, float)
     widths = np.asarray(widths, float)
-    n = len(T)
-    reasons: list[str | None] = [None] * n
+    reasons: list[str | None] = [None] * len(T)
     pre = T[:, :3, 3] - config.pregrasp_distance * T[:, :3, 2]
     low, high = np.asarray(workspace.low) - 1e-6, np.asarray(workspace.high) + 1e-6
     inside = np.all((T[:, :3, 3] >= low) & (T[:, :3, 3] <= high) & (pre >= low) & (pre <= high), axis=1)
     centres, Rs, halves = gripper_boxes_many(T, widths, gripper, sweep=config.pregrasp_distance)
     lowest = centres[:, :, 2] - np.einsum("nk,npk->np", np.abs(Rs[:, 2, :]), halves)
-    tests = [("from_below", T[:, 2, 2] > config.max_upward), ("workspace", ~inside),
-             ("table", lowest.min(axis=1) < config.table_margin),
-             ("self", _hits(centres[:, :1], Rs, halves[:, :1], [target], config.palm_margin)),
-             ("others", _hits(centres, Rs, halves, others, config.other_margin))]
-    for name, failed in tests:
-        for i in np.flatnonzero(failed):
-            if reasons[i] is None:
-                reasons[i] = name
+    tests = [("from_below", lambda idx: T[idx, 2, 2] > config.max_upward),
+             ("workspace", lambda idx: ~inside[idx]),
+             ("table", lambda idx: lowest[idx].min(axis=1) < config.table_margin),
+             ("self", lambda idx: _gap(centres[idx, :1], Rs[idx], halves[idx, :1], [target]) <= config.palm_margin),
+             ("others", lambda idx: _gap(centres[idx], Rs[idx], halves[idx], others) <= config.other_margin)]
+    alive = np.arange(len(T))
+    for name, failed in tests:           # each test only sees the candidates the earlier ones passed
+        if alive.size == 0:
+            break
+        bad = failed(alive)
+        for i in alive[bad]:
+            reasons[i] = name
+        alive = alive[~bad]
     return reasons
 
 
@@ -83,7 +86,5 @@ def clearance_levels(T_world_tcp: np.ndarray, widths: np.ndarray, others: list[P
                      gripper: GripperConfig = GripperConfig(), sweep: float = 0.10) -> np.ndarray:
     """(N,) how many of the `margins` each swept gripper pose (N, 4, 4) keeps from every other box."""
     centres, Rs, halves = gripper_boxes_many(np.asarray(T_world_tcp, float), widths, gripper, sweep=sweep)
-    kept = np.zeros(len(centres), int)
-    for m in margins:
-        kept += ~_hits(centres, Rs, halves, others, m)
-    return kept
+    gap = _gap(centres, Rs, halves, others)
+    return np.sum(gap[:, None] > np.asarray(margins, float)[None, :], axis=1)

@@ -61,23 +61,45 @@ def object_polytope(category: str, T_world_object: np.ndarray, extents) -> Polyt
     return box_polytope(T_world_object, extents)
 
 
-def boxes_hit_polytope(centres: np.ndarray, Rs: np.ndarray, halves: np.ndarray, poly: Polytope,
-                       margin: float = 0.0) -> np.ndarray:
-    """(M,) whether each of M boxes (centres (M, 3), Rs (M, 3, 3) axes as columns, halves (M, 3))
-    overlaps `poly` grown by `margin` (every projection interval widened by `margin`).
-
-    Separating-axis test over the box faces, the polytope faces and all box-edge x polytope-edge
-    cross products; touching counts as overlap.
+def separation(centres: np.ndarray, Rs: np.ndarray, halves: np.ndarray, poly: Polytope) -> np.ndarray:
+    """(M,) separating-axis gap (m) between each of M boxes (centres (M, 3), Rs (M, 3, 3) axes as
+    columns, halves (M, 3)) and `poly`: the largest gap between their projections over the box
+    faces, the polytope faces and all box-edge x polytope-edge cross products. A gap <= 0 means
+    overlap; a box clears `poly` grown by `margin` (every projection widened by it) iff gap > margin.
+    Pairs whose bounding spheres are apart by more than `BROAD_PHASE` get +inf without the full test.
     """
-    m = len(centres)
-    face_a = np.swapaxes(np.asarray(Rs, float), 1, 2)                          # (M, 3, 3)
+    centres, Rs, halves = np.asarray(centres, float), np.asarray(Rs, float), np.asarray(halves, float)
+    gap = np.full(len(centres), np.inf)
+    middle = poly.vertices.mean(axis=0)
+    radius = np.linalg.norm(poly.vertices - middle, axis=1).max()
+    near = np.flatnonzero(np.linalg.norm(centres - middle, axis=1) - np.linalg.norm(halves, axis=1) - radius
+                          <= BROAD_PHASE)
+    if near.size == 0:
+        return gap
+    c, R, h = centres[near], Rs[near], halves[near]
+    m = len(near)
+    face_a = np.swapaxes(R, 1, 2)                                              # (m, 3, 3)
     crosses = np.cross(face_a[:, :, None, :], poly.edges[None, None, :, :]).reshape(m, -1, 3)
     axes = np.concatenate([face_a, np.broadcast_to(poly.normals, (m, *poly.normals.shape)), crosses], axis=1)
     norms = np.linalg.norm(axes, axis=2)
     valid = norms > 1e-9
     axes = axes / np.where(valid, norms, 1.0)[..., None]
-    reach = np.einsum("mnk,mk->mn", np.abs(np.einsum("mnc,mck->mnk", axes, Rs)), halves)
-    centre = np.einsum("mnc,mc->mn", axes, centres)
-    projected = np.einsum("mnc,vc->mnv", axes, poly.vertices)
-    separated = (centre - reach > projected.max(axis=2) + margin) | (centre + reach < projected.min(axis=2) - margin)
-    return ~np.any(valid & separated, axis=1)
+    reach = (np.abs(axes @ R) * h[:, None, :]).sum(axis=2)
+    centre = (axes @ c[:, :, None])[..., 0]
+    projected = axes @ poly.vertices.T
+    gaps = np.maximum(centre - reach - projected.max(axis=2), projected.min(axis=2) - centre - reach)
+    gap[near] = np.where(valid, gaps, -np.inf).max(axis=1)
+    return gap
+
+
+BROAD_PHASE = 0.1
+"""Bounding-sphere distance (m) beyond which `separation` skips the exact test (larger than any
+margin used with it)."""
+
+
+def boxes_hit_polytope(centres: np.ndarray, Rs: np.ndarray, halves: np.ndarray, poly: Polytope,
+                       margin: float = 0.0) -> np.ndarray:
+    """(M,) whether each box overlaps `poly` grown by `margin` (see `separation`)."""
+    if margin > BROAD_PHASE:
+        raise ValueError(f"margin {margin} exceeds the broad phase distance {BROAD_PHASE}")
+    return separation(centres, Rs, halves, poly) <= margin

@@ -78,14 +78,22 @@ class GraspTemplate:
     """TCP height above the object's bottom face as a fraction of the box height."""
 
 
+def tcp_poses(positions, approaches, closings) -> np.ndarray:
+    """(N, 4, 4) TCP poses with z = approach and x = closing (made orthogonal to z), y = z x x,
+    from (N, 3) arrays (or (3,) vectors, broadcast)."""
+    positions, approaches, closings = np.broadcast_arrays(*(np.atleast_2d(np.asarray(a, float))
+                                                            for a in (positions, approaches, closings)))
+    z = approaches / np.linalg.norm(approaches, axis=1, keepdims=True)
+    x = closings - np.sum(closings * z, axis=1, keepdims=True) * z
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    T = np.zeros((len(z), 4, 4))
+    T[:, :3, 0], T[:, :3, 1], T[:, :3, 2], T[:, :3, 3], T[:, 3, 3] = x, np.cross(z, x), z, positions, 1.0
+    return T
+
+
 def tcp_pose(position, approach, closing) -> np.ndarray:
     """(4, 4) TCP pose with z = approach and x = closing (made orthogonal to z), y = z x x."""
-    z = np.asarray(approach, float) / np.linalg.norm(approach)
-    x = np.asarray(closing, float) - np.dot(closing, z) * z
-    x /= np.linalg.norm(x)
-    T = np.eye(4)
-    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, np.cross(z, x), z, position
-    return T
+    return tcp_poses(position, approach, closing)[0]
 
 
 def _radial(angle: float) -> np.ndarray:
@@ -94,19 +102,15 @@ def _radial(angle: float) -> np.ndarray:
 
 
 def _side(extents, heights, angles, axis_x, diameter, config) -> list[GraspTemplate]:
-    out = []
     widths = sorted({MAX_OPENING, min(MAX_OPENING, diameter + 2 * config.side_clearance)}, reverse=True)
+    h, a, tilt, width = (g.ravel() for g in np.meshgrid(np.asarray(heights, float), np.asarray(angles, float),
+                                                          np.deg2rad(config.side_tilts_deg), widths, indexing="ij"))
+    outward = np.stack([np.cos(a), np.zeros_like(a), -np.sin(a)], 1)          # pre-grasp side
     up = np.array([0.0, 1.0, 0.0])
-    for h in heights:
-        centre = np.array([axis_x, -0.5 * extents[1] + h * extents[1], 0.0])
-        for a in angles:
-            outward = _radial(a)  # pre-grasp side
-            closing = np.cross(up, outward)
-            for tilt in np.deg2rad(config.side_tilts_deg):
-                approach = -np.cos(tilt) * outward - np.sin(tilt) * up
-                for width in widths:
-                    out.append(GraspTemplate("side", tcp_pose(centre, approach, closing), width, diameter, h))
-    return out
+    centres = np.stack([np.full_like(h, axis_x), (h - 0.5) * extents[1], np.zeros_like(h)], 1)
+    approaches = -np.cos(tilt)[:, None] * outward - np.sin(tilt)[:, None] * up
+    poses = tcp_poses(centres, approaches, np.cross(up, outward))
+    return [GraspTemplate("side", T, float(w), diameter, float(f)) for T, w, f in zip(poses, width, h)]
 
 
 def _rim(extents, angles, axis_x, radius, config) -> list[GraspTemplate]:

@@ -15,7 +15,7 @@ def test_box_against_box_polytope():
     unit = box_polytope(np.eye(4), [1.0, 1.0, 1.0])
     assert _hit([0.9, 0, 0], np.eye(3), [0.5, 0.5, 0.5], unit)
     assert not _hit([1.1, 0, 0], np.eye(3), [0.5, 0.5, 0.5], unit)
-    assert _hit([1.1, 0, 0], np.eye(3), [0.5, 0.5, 0.5], unit, margin=0.15)
+    assert _hit([1.05, 0, 0], np.eye(3), [0.5, 0.5, 0.5], unit, margin=0.08)
     turned = rotation_about([0, 0, 1], np.pi / 4)             # a diamond's corner reaches 0.5 + 0.707
     assert _hit([1.15, 0, 0], turned, [0.5, 0.5, 0.5], unit)
     assert not _hit([1.25, 0, 0], turned, [0.5, 0.5, 0.5], unit)
