@@ -68,6 +68,18 @@ def assign(params, key: str, value) -> None:
             params.set_property(cur, value_type, value)
 
 
+def _load_scene(mi, description: dict):
+    """`mi.load_dict` with every child built first, one by one, in the dict's order.
+
+    Loading children inside the scene description orders the scene's shapes (and so its
+    emitters) by when each finished loading, which changes which light a given random number
+    picks, hence the noise pattern, from one run to the next. Built children keep their order.
+    """
+    children = {k: mi.load_dict(v, parallel=False) if isinstance(v, dict) else v
+                for k, v in description.items() if k != "type"}
+    return mi.load_dict({"type": "scene", **children}, parallel=False)
+
+
 def _normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Area-weighted unit vertex normals (V, 3)."""
     tri = vertices[faces]
@@ -139,17 +151,17 @@ class MitsubaScene:
         self._meshes = []
         for k in range(c.max_objects):
             props = mi.Properties()
-            props["bsdf"] = mi.load_dict(self._object_bsdf())
+            props["bsdf"] = mi.load_dict(self._object_bsdf(), parallel=False)
             mesh = mi.Mesh(f"obj{k}", 3, 1, has_vertex_normals=True, props=props)
             d[f"obj{k}"] = mesh
             self._meshes.append(mesh)
-        self.scene = mi.load_dict(d)
+        self.scene = _load_scene(mi, d)
         self.params = mi.traverse(self.scene)
-        self.object_scene = mi.load_dict({"type": "scene", **{f"obj{k}": mi.Mesh(f"obj{k}", 3, 1)
-                                                               for k in range(c.max_objects)}})
+        self.object_scene = _load_scene(mi, {"type": "scene", **{f"obj{k}": mi.Mesh(f"obj{k}", 3, 1)
+                                                                  for k in range(c.max_objects)}})
         self.object_params = mi.traverse(self.object_scene)
-        self.environment_scene = mi.load_dict({"type": "scene", "table": d["table"] | {"bsdf": {"type": "diffuse"}},
-                                               "backdrop": {"type": "rectangle"}})
+        self.environment_scene = _load_scene(mi, {"type": "scene", "table": d["table"] | {"bsdf": {"type": "diffuse"}},
+                                                  "backdrop": {"type": "rectangle"}})
         self.environment_params = mi.traverse(self.environment_scene)
         for k in range(c.max_objects):
             self._set_mesh(k, None)
