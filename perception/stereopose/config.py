@@ -122,6 +122,11 @@ class TrainConfig:
     """Step-decay factor."""
     steps: int = 60000
     """Total optimisation steps (overridden by --steps / --epochs)."""
+    epipolar_start: float = 0.2
+    """Fraction of the steps trained without the epipolar term (warm-up: the soft NOCS matches are
+    meaningless, and their 1/tau-sharp gradients dominate, until the maps have formed)."""
+    epipolar_ramp: float = 0.1
+    """Fraction of the steps over which the epipolar weight then ramps linearly to full."""
     grad_clip: float = 10.0
     """Max global gradient norm (0 = no clipping)."""
     checkpoint_every: int = 1000
@@ -218,13 +223,19 @@ def paper_config() -> StereoPoseConfig:
 
 
 def cpu_config() -> StereoPoseConfig:
-    """The shipped default, sized to train on 2 CPU cores in about an hour (see the report)."""
-    model = ModelConfig(crop_size=96, backbone_width=24, backbone_stride=16, psp_channels=192,
-                        decoder_channels=(96, 48), feature_stride=4, feature_channels=32,
+    """The shipped default, sized to train on 2 CPU cores in about an hour.
+
+    128 px crops, ResNet-18 at half width (32) with output stride 16 (layer 4 dilated) + PSP,
+    features at stride 4 (32 x 32 rows for the parallax attention), M = N = 256, SPD head widths
+    halved/quartered. About 0.5 s per batch of 16 (forward + backward + Adam) on 2 idle cores, so
+    6000 steps (96k samples, 10-20 epochs of 5-10k samples) take about an hour.
+    """
+    model = ModelConfig(crop_size=128, backbone_width=32, backbone_stride=16, psp_channels=256,
+                        decoder_channels=(128, 64), feature_stride=4, feature_channels=32,
                         attention_channels=32, n_prior_points=256, n_sample_points=256,
                         local_dim=32, global_dim=256, head_hidden=(256, 128))
     train = TrainConfig(batch_size=16, lr=1e-3, lr_milestones=(0.6, 0.85), lr_gamma=0.3,
-                        steps=3000, checkpoint_every=250, log_every=10, val_every=500, val_batches=10)
+                        steps=6000, checkpoint_every=500, log_every=20, val_every=500, val_batches=10)
     return StereoPoseConfig(name="cpu", model=model, train=train)
 
 

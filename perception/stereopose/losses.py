@@ -95,12 +95,14 @@ class StereoPoseLoss(nn.Module):
     NOCS L1: mean over the two views of (front [+ back]) per-view L1, so switching the back view
     off (ablation A) removes exactly the back terms. With `config.epipolar` off (ablation C) the
     epipolar residual is still reported, without gradient, but not added to the total.
+    `epipolar_scale` (0..1, default 1) multiplies the epipolar weight: the trainer's warm-up.
     """
 
     def __init__(self, config: LossConfig, crop_size: int, back_view: bool = True):
         super().__init__()
         self.config, self.crop_size = config, crop_size
         self.surfaces = ("front", "back") if back_view else ("front",)
+        self.epipolar_scale = 1.0
 
     def forward(self, out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         c = self.config
@@ -116,12 +118,13 @@ class StereoPoseLoss(nn.Module):
                 entropy = entropy + assignment_entropy(out[f"logits_{key}"]).mean() / (2 * len(self.surfaces))
         terms["nocs"], terms["entropy"] = nocs, entropy
         terms["deform"] = deformation_size(out["deformation"]).mean()
-        with torch.set_grad_enabled(c.epipolar and torch.is_grad_enabled()):
+        active = c.epipolar and self.epipolar_scale > 0
+        with torch.set_grad_enabled(active and torch.is_grad_enabled()):
             terms["epipolar"] = self.epipolar(out, batch)
         total = (c.w_chamfer * terms["chamfer"] + c.w_nocs * terms["nocs"] + c.w_entropy * terms["entropy"]
                  + c.w_deform * terms["deform"])
-        if c.epipolar:
-            total = total + c.w_epipolar * terms["epipolar"]
+        if active:
+            total = total + c.w_epipolar * self.epipolar_scale * terms["epipolar"]
         terms["total"] = total
         return terms
 

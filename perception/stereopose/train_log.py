@@ -58,8 +58,12 @@ def plot_loss_curve(log_path: str | Path, png_path: str | Path, title: str = "St
     """Plot each loss term (train solid, val dashed) against the step, log-scale, to a PNG."""
     records = read_log(log_path)
     terms = [t for t in CURVE_TERMS if any(t in r for r in records)]
-    fig, axes = plt.subplots(1, len(terms) or 1, figsize=(3.2 * max(len(terms), 1), 3.0), squeeze=False)
-    for ax, term in zip(axes[0], terms):
+    cols = min(3, max(len(terms), 1))
+    rows = max(1, -(-len(terms) // cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.8 * rows), squeeze=False)
+    for ax in axes.flat[len(terms):]:
+        ax.axis("off")
+    for ax, term in zip(axes.flat, terms):
         for kind, style in (("train", "-"), ("val", "--")):
             points = [(r["step"], r[term]) for r in records if r.get("kind") == kind and term in r]
             if points:

@@ -49,6 +49,14 @@ def learning_rate(step: int, total_steps: int, train: TrainConfig) -> float:
     return train.lr * train.lr_gamma ** passed
 
 
+def epipolar_scale(step: int, total_steps: int, train: TrainConfig) -> float:
+    """Warm-up of the epipolar weight: 0 before `epipolar_start`, then a linear ramp to 1."""
+    start, ramp = train.epipolar_start * total_steps, train.epipolar_ramp * total_steps
+    if step < start:
+        return 0.0
+    return 1.0 if ramp <= 0 else min(1.0, (step - start + 1) / ramp)
+
+
 def _validation(model: StereoPoseNet, loss_fn: StereoPoseLoss, run: TrainRun) -> dict:
     t = run.config.train
     dataset = ShardDataset(run.val_data, run.config, seed=run.seed, shuffle=False, augment=False,
@@ -124,6 +132,7 @@ def train(run: TrainRun) -> dict:
             lr = learning_rate(step, run.steps, t)
             for group in optimizer.param_groups:
                 group["lr"] = lr
+            loss_fn.epipolar_scale = epipolar_scale(step, run.steps, t)
             terms = loss_fn(model.forward_batch(batch), batch)
             optimizer.zero_grad(set_to_none=True)
             terms["total"].backward()
@@ -142,6 +151,7 @@ def train(run: TrainRun) -> dict:
                 means = running.means()
                 running.reset()
                 append_log(run.out / LOG_FILE, {"kind": "train", "step": step, "lr": lr,
+                                                "epipolar_scale": loss_fn.epipolar_scale,
                                                 "epoch": samples_seen / dataset.manifest.samples,
                                                 "time_s": elapsed_before + time.perf_counter() - start, **means})
                 bar.set_postfix({k: f"{means[k]:.3g}" for k in ("total", "nocs", "chamfer", "epipolar")})

@@ -117,3 +117,9 @@ def test_bad_shard_directories_raise_clear_errors(tmp_path, tiny):
         list(ShardDataset(root, tiny))
     with pytest.raises(ValueError, match="empty"):
         collate([])
+
+
+def test_more_workers_than_shards_split_the_samples(tmp_path, tiny):
+    root = write_shard_dir(tmp_path / "one", n_samples=6, per_shard=6, crop_size=32)
+    batches = list(make_loader(ShardDataset(root, tiny, seed=2), batch_size=2, workers=2))
+    assert sorted(int(s) for b in batches for s in b["scene"]) == list(range(6))

@@ -11,7 +11,7 @@ from perception.stereopose.data import ShardDataset, collate
 from perception.stereopose.losses import StereoPoseLoss
 from perception.stereopose.model import StereoPoseNet
 from perception.stereopose.train import main as train_main
-from perception.stereopose.trainer import learning_rate
+from perception.stereopose.trainer import epipolar_scale, learning_rate
 from tests.perception.stereopose.conftest import TINY, tiny_config
 
 
@@ -77,6 +77,21 @@ def test_learning_rate_steps_down_at_the_milestones():
     lrs = [learning_rate(s, 100, train) for s in (0, 59, 60, 84, 85, 99)]
     assert lrs == pytest.approx([train.lr, train.lr, train.lr * train.lr_gamma, train.lr * train.lr_gamma,
                                  train.lr * train.lr_gamma ** 2, train.lr * train.lr_gamma ** 2])
+
+
+def test_epipolar_weight_warms_up_then_ramps_to_full(shard_dir, tiny):
+    train = tiny_config("train.epipolar_start=0.2", "train.epipolar_ramp=0.1").train
+    scales = [epipolar_scale(s, 100, train) for s in (0, 19, 20, 24, 29, 50)]
+    assert scales[:2] == [0.0, 0.0] and 0 < scales[2] < scales[3] < 1 and scales[4:] == [1.0, 1.0]
+    net = StereoPoseNet(tiny)
+    batch = collate(list(ShardDataset(shard_dir, tiny, seed=0, max_samples=2)))
+    loss_fn = StereoPoseLoss(tiny.loss, tiny.model.crop_size)
+    out = net.forward_batch(batch)
+    full = loss_fn(out, batch)
+    loss_fn.epipolar_scale = 0.0
+    cold = loss_fn(out, batch)
+    assert torch.allclose(full["total"] - cold["total"], 0.01 * full["epipolar"])
+    assert not cold["epipolar"].requires_grad
 
 
 def test_training_command_writes_a_checkpoint_resumes_and_evaluates(tmp_path, shard_dir):
