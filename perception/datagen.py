@@ -45,7 +45,8 @@ def shard_name(k: int) -> str:
 def empty_shard(crop_size: int) -> dict[str, np.ndarray]:
     """Zero-sample arrays of every field (a shard whose scenes yielded no object)."""
     dims = {"n": 0, "S": crop_size}
-    return {k: np.zeros([dims.get(d, None) or int(d) for d in shape], dtype) for k, (shape, dtype) in SHARD_FIELDS.items()}
+    fields = dict(SHARD_FIELDS, left_depth=(("n", "S", "S"), "float32"))
+    return {k: np.zeros([dims[d] if d in dims else int(d) for d in shape], dtype) for k, (shape, dtype) in fields.items()}
 
 
 def write_shard(path: Path, samples: list[dict], crop_size: int) -> int:

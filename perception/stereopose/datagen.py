@@ -5,7 +5,9 @@ sampled like the env's: instances of the split dropped and settled in PyBullet, 
 table, backdrop, lights and rig. For every object visible in both views (at least `min_pixels`
 first-hit pixels each) a sample holds left/right crops sharing rows and scale, their masks and
 the exact front/back NOCS at the crop pixel centres (ray cast, not resampled), the pose, extents,
-crop boxes, intrinsics and the instance's model points — the `stereopose-shards-v1` format.
+crop boxes, intrinsics and the instance's model points — the `stereopose-shards-v1` format —
+plus `left_depth` (S, S) float32, the exact z-depth of the first surface at the left crop's pixel
+centres (0 = nothing hit), which the RGB-D baselines train on.
 
 Symmetric categories (bottle, cup): the pose's yaw about the object's y axis is canonicalised so
 the object's +z axis faces the left camera (as far as a rotation about y allows), and the NOCS
@@ -133,6 +135,8 @@ def object_samples(renderer, spec, scene_index: int, config: DatagenConfig, rng:
             sample[f"{side}_rgb"] = crop_image(images[side], box, S)
             sample[f"{side}_mask"] = mask.reshape(S, S)
             sample[f"crop_{side}"] = box.as_array()
+            if side == "left":  # ground-truth z-depth of the first surface, for the RGB-D baselines
+                sample["left_depth"] = truth.depth.reshape(S, S).astype(np.float32)
         points = model_points_nocs(obj.asset)
         sample.update(
             category=np.int64(CATEGORIES.index(obj.asset.category)), instance=np.int64(obj.asset.index),

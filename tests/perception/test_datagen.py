@@ -47,6 +47,8 @@ def test_front_nocs_reprojects_to_the_crop_pixels_with_the_stored_pose(data):
             uv = uv[:, :2] / uv[:, 2:]
             expected = CropBox(*sample[f"crop_{side}"].astype(float)).to_full(ij, 32)
             assert np.median(np.linalg.norm(uv - expected, axis=1)) < 0.05
+            if side == "left":  # the stored depth is the z of the front surface
+                np.testing.assert_allclose(sample["left_depth"][mask], p[:, 2], atol=2e-4)
             assert np.all(sample[f"{side}_back"][mask] > 0) or side == "right"
 
 
