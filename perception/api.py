@@ -122,7 +122,9 @@ class PoseEstimator(abc.ABC):
 
     Subclasses set `name` and implement `estimate`. An estimator may return fewer estimates than
     there are slots (a miss) and may attach a reason to `extras`. Only estimators with
-    `uses_ground_truth = True` (the oracle) are handed the env's ground truth.
+    `uses_ground_truth = True` (the oracle, privileged baselines) are handed the env's ground
+    truth, as `estimate(obs, ground_truth=info)` with the env's info dict (`objects`, and `maps`
+    when the env renders ground-truth maps).
     """
 
     name: str = "estimator"

@@ -32,12 +32,13 @@ class OracleEstimator(PoseEstimator):
         self.name = (f"oracle_{self.translation_noise_m * 1000:g}mm_{self.rotation_noise_deg:g}deg"
                      if noisy else "oracle")
 
-    def estimate(self, obs: Observation, ground_truth: list[dict] | None = None) -> list[PoseEstimate]:
-        """Estimates from `ground_truth` (the env's `info["objects"]`), one per object."""
+    def estimate(self, obs: Observation, ground_truth: dict | list[dict] | None = None) -> list[PoseEstimate]:
+        """Estimates from `ground_truth`: the env's `info` (or its `info["objects"]` list), one per object."""
         if ground_truth is None:
-            raise ValueError("the oracle needs the env's ground truth (info['objects'])")
+            raise ValueError("the oracle needs the env's ground truth (its info dict)")
+        objects = ground_truth["objects"] if isinstance(ground_truth, dict) else ground_truth
         estimates = []
-        for gt in ground_truth:
+        for gt in objects:
             R, t = np.asarray(gt["R"], float), np.asarray(gt["t"], float)
             if self.rotation_noise_deg > 0:
                 axis = self.rng.normal(size=3)
