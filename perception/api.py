@@ -121,7 +121,8 @@ class PoseEstimator(abc.ABC):
     """Estimates the pose of every occupied slot of an observation.
 
     Subclasses set `name` and implement `estimate`. An estimator may return fewer estimates than
-    there are slots (a miss) and may attach a reason to `extras`. Only estimators with
+    there are slots (a miss); it says why in `last_failures` ({slot: reason}, reset by every
+    `estimate` call), which the benchmark records with the miss. Only estimators with
     `uses_ground_truth = True` (the oracle, privileged baselines) are handed the env's ground
     truth, as `estimate(obs, ground_truth=info)` with the env's info dict (`objects`, and `maps`
     when the env renders ground-truth maps).
@@ -129,6 +130,8 @@ class PoseEstimator(abc.ABC):
 
     name: str = "estimator"
     uses_ground_truth: bool = False
+    last_failures: dict[int, str] = {}
+    """Why the last `estimate` call returned nothing for a slot ({slot: reason})."""
 
     @abc.abstractmethod
     def estimate(self, obs: Observation) -> list[PoseEstimate]:
