@@ -41,7 +41,7 @@ class RankingConfig:
     """... by this much per centimetre."""
     spare: float = 0.3
     """Bonus for opening room between a pad and the object part, full at `full_spare` per side ..."""
-    full_spare: float = 0.012
+    full_spare: float = 0.025
     """... (m): tolerance to position errors across the closing line."""
     clearance_margins: tuple[float, ...] = (0.01, 0.02, 0.04)
     """Extra margins to other objects' boxes; each one kept adds `clearance` / len(margins)."""

@@ -50,12 +50,12 @@ class TemplateConfig:
     side_clearance: float = 0.008
     """Side grasps come fully open and, as a narrower variant for clutter, open by this much beyond
     the body diameter on each side (m)."""
-    rim_depth: float = 0.012
+    rim_depth: float = 0.018
     """TCP depth below the rim for rim grasps (m)."""
     rim_wall: float = 0.0025
     """Assumed wall thickness at the rim (m): the TCP sits on the wall's mid-line."""
-    rim_opening: float = 0.04
-    """Opening for rim grasps (m)."""
+    rim_openings: tuple[float, ...] = (0.06, 0.04)
+    """Openings for rim grasps (m): wide tolerates radial pose errors, narrow fits clutter."""
     handle_inset: float = 0.005
     """Handle bar centre, this far inside the box's +x face (m)."""
     handle_opening: float = 0.035
@@ -120,8 +120,9 @@ def _rim(extents, angles, axis_x, radius, config) -> list[GraspTemplate]:
     h = (y + 0.5 * extents[1]) / extents[1]
     for a in angles:
         position = np.array([axis_x, y, 0.0]) + r * _radial(a)
-        out.append(GraspTemplate("rim", tcp_pose(position, [0.0, -1.0, 0.0], _radial(a)),
-                                 config.rim_opening, config.rim_wall, h))
+        T = tcp_pose(position, [0.0, -1.0, 0.0], _radial(a))
+        for width in config.rim_openings:
+            out.append(GraspTemplate("rim", T, width, config.rim_wall, h))
     return out
 
 

@@ -93,3 +93,20 @@ def test_execute_rejects_a_bad_action_before_touching_the_world(world):
     with pytest.raises(ValueError, match="quaternion is zero"):
         GraspExecutor(world).trial(np.array([0, 0, 0.05, 0, 0, 0, 0, 0.04]))
     assert p.getNumBodies(physicsClientId=world.client) == 2
+
+
+def test_coupled_fingers_centre_an_off_centre_cup(world, cup):
+    from grasping.gripper import Gripper
+    T_cup = world.object_pose(0)
+    T_cup[1, 3] += 0.008                                       # 8 mm off the TCP along the closing line
+    world.place_object(0, T_cup)
+    world.settle()
+    R = np.array([[0.0, 0, 1], [1, 0, 0], [0, 1, 0]])          # closing along world y
+    centre = world.object_pose(0)[:3, 3].copy()
+    gripper = Gripper(world.client, make_pose(R, [centre[0], centre[1] - 0.008, 0.05]), 0.08)
+    gripper.close()
+    world.step(120)
+    q = [s[0] for s in p.getJointStates(gripper.body, [0, 1], physicsClientId=world.client)]
+    assert abs(q[0] - q[1]) < 0.001                            # the gear keeps the fingers symmetric ...
+    assert abs(world.object_pose(0)[1, 3] - (centre[1] - 0.008)) < 0.002   # ... so the cup is pushed to the TCP
+    gripper.remove()

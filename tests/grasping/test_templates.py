@@ -43,7 +43,7 @@ def test_posed_cup_rim_templates_straddle_the_wall_from_above():
     T_world_cup = make_pose(Y_UP, centre)
     config = TemplateConfig()
     rims = [t for t in category_templates("cup", CUP_EXTENTS, config) if t.kind == "rim"]
-    assert len(rims) == config.azimuths
+    assert len(rims) == config.azimuths * len(config.rim_openings)
     wall_radius = 0.5 * CUP_EXTENTS[0] - 0.5 * config.rim_wall
     for t in rims:
         T = T_world_cup @ t.T_object_tcp

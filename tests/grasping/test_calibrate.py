@@ -1,0 +1,45 @@
+"""Calibration pieces: noise parsing, Wilson intervals, summaries; a one-trial smoke run (slow)."""
+import json
+
+import pytest
+
+from grasping.calibrate import main, summarise
+from grasping.stats import wilson_interval
+from grasping.trials import NoiseLevel, parse_noise
+
+
+def test_noise_levels_parse_with_units():
+    assert parse_noise("0") == NoiseLevel(0.0, 0.0)
+    assert parse_noise("5mm/5deg") == NoiseLevel(0.005, 5.0)
+    assert parse_noise("1cm/10deg") == NoiseLevel(0.01, 10.0)
+    assert parse_noise("0.02m/20deg").label == "20mm/20deg"
+    with pytest.raises(ValueError, match="must look like"):
+        parse_noise("5deg")
+
+
+def test_wilson_interval_matches_known_values():
+    low, high = wilson_interval(95, 100)
+    assert low == pytest.approx(0.8882, abs=1e-3) and high == pytest.approx(0.9785, abs=1e-3)
+    assert wilson_interval(0, 0) == (0.0, 1.0)
+    assert wilson_interval(10, 10)[1] == pytest.approx(1.0)
+    with pytest.raises(ValueError):
+        wilson_interval(5, 3)
+
+
+def test_summary_counts_successes_and_reasons():
+    noise = [NoiseLevel(0, 0)]
+    records = [{"category": "cup", "noise": "0", "success": s, "reason": r, "kind": "rim"}
+               for s, r in [(True, None), (False, "empty_grasp"), (True, None)]]
+    cell = summarise(records, ["cup"], noise)["cup"]["0"]
+    assert (cell["n"], cell["successes"]) == (3, 2) and cell["reasons"] == {"empty_grasp": 1}
+    assert cell["ci_low"] < 2 / 3 < cell["ci_high"]
+
+
+@pytest.mark.slow
+def test_one_trial_calibration_writes_json_and_plot(tmp_path):
+    summary = main(["--trials", "1", "--categories", "cup", "--noise", "0", "1cm/10deg",
+                    "--out", str(tmp_path), "--no-progress"])
+    data = json.loads((tmp_path / "calibration.json").read_text())
+    assert set(data["results"]["cup"]) == {"0", "10mm/10deg"}
+    assert len(data["trials"]) == 2 and (tmp_path / "success_vs_noise.png").stat().st_size > 0
+    assert summary["results"]["cup"]["0"]["n"] == 1
