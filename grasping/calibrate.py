@@ -7,7 +7,8 @@ For each category, `--trials` random scenes (3-5 objects of the split, the first
 are dropped and settled; every noise level then plans from the oracle pose of that object (noise of
 exactly that size, through a random camera frame) and executes the best grasp from the same saved
 state, which is restored afterwards: the noise levels are paired on identical scenes. Prints
-success rates with Wilson 95 % intervals and writes `calibration.json` and `success_vs_noise.png`.
+success rates with Wilson 95 % intervals and writes `calibration.json` (summary), `trials.jsonl`
+(one record per grasp) and `success_vs_noise.png`.
 """
 from __future__ import annotations
 
@@ -145,13 +146,16 @@ def main(argv: list[str] | None = None) -> dict:
                "wall_time_s": time.perf_counter() - start,
                "mean_grasp_time_s": float(np.mean([r["wall_time"] for r in records])),
                "mean_reset_time_s": float(np.mean([r["reset_time"] for r in records])),
-               "results": table, "trials": records}
+               "results": table}
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "calibration.json").write_text(json.dumps(summary, indent=1))
+        with open(args.out / "trials.jsonl", "w") as f:
+            for record in records:
+                f.write(json.dumps(record) + "\n")
         plot(table, noises, args.out / "success_vs_noise.png")
-        print(f"wrote {args.out / 'calibration.json'} and {args.out / 'success_vs_noise.png'}")
-    return summary
+        print(f"wrote calibration.json, trials.jsonl and success_vs_noise.png to {args.out}")
+    return {**summary, "trials": records}
 
 
 if __name__ == "__main__":

@@ -31,6 +31,7 @@ class Gripper:
     def __init__(self, client: int, T_world_tcp: np.ndarray, width: float,
                  config: GripperConfig = GripperConfig()):
         self.client, self.config = client, config
+        self._last_rotation: tuple[np.ndarray, np.ndarray] | None = None
         c = config
         palm_z = -(c.finger_back + 0.5 * c.palm_size[2])
         finger_z = c.tip_beyond_tcp - 0.5 * c.finger_length
@@ -68,7 +69,12 @@ class Gripper:
 
     def set_target(self, T_world_tcp: np.ndarray) -> None:
         """Move the pose constraint's target; the body follows when the simulation steps."""
-        pos, quat = pos_quat_from_pose(T_world_tcp)
+        T = np.asarray(T_world_tcp, float)
+        if self._last_rotation is not None and np.array_equal(T[:3, :3], self._last_rotation[0]):
+            pos, quat = T[:3, 3], self._last_rotation[1]          # e.g. the lift: only the position moves
+        else:
+            pos, quat = pos_quat_from_pose(T)
+            self._last_rotation = (T[:3, :3].copy(), quat)
         p.changeConstraint(self.pose_constraint, jointChildPivot=pos.tolist(), jointChildFrameOrientation=quat.tolist(),
                            maxForce=self.config.pose_max_force, physicsClientId=self.client)
 

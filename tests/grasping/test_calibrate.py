@@ -41,5 +41,6 @@ def test_one_trial_calibration_writes_json_and_plot(tmp_path):
                     "--out", str(tmp_path), "--no-progress"])
     data = json.loads((tmp_path / "calibration.json").read_text())
     assert set(data["results"]["cup"]) == {"0", "10mm/10deg"}
-    assert len(data["trials"]) == 2 and (tmp_path / "success_vs_noise.png").stat().st_size > 0
+    assert len((tmp_path / "trials.jsonl").read_text().splitlines()) == 2
+    assert len(summary["trials"]) == 2 and (tmp_path / "success_vs_noise.png").stat().st_size > 0
     assert summary["results"]["cup"]["0"]["n"] == 1
