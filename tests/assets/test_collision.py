@@ -4,7 +4,8 @@ from assets import VhacdParams, collision_mesh, make_asset
 from assets.collision import cache_key, read_obj_parts
 
 
-def test_vhacd_result_is_cached_and_keeps_the_cavity():
+def test_vhacd_result_is_cached_and_keeps_the_cavity(tmp_path, monkeypatch):
+    monkeypatch.setenv("TGRASP_CACHE_DIR", str(tmp_path))
     cup = make_asset("cup", "test", 0)
     params = VhacdParams(resolution=60_000)
     first = collision_mesh(cup, params)

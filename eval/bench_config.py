@@ -1,0 +1,71 @@
+"""Configuration of a benchmark run (JSON-serialisable; stored beside the records)."""
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from assets import CATEGORIES, check_category
+from envs.mitsuba_scene import RenderConfig
+from envs.sensors import check_sensor
+
+DEFAULT_ESTIMATORS = ("stereopose", "spd_completed", "keypose", "oracle")
+
+
+@dataclass(frozen=True)
+class BenchmarkConfig:
+    """What a benchmark run renders, whom it asks, and what it records."""
+
+    estimators: tuple[str, ...] = DEFAULT_ESTIMATORS
+    """Estimator specs for `perception.make_estimator` (names, "module:factory", plug-ins)."""
+    estimator_kwargs: dict = field(default_factory=dict)
+    """Keyword arguments per estimator spec."""
+    split: str = "test"
+    categories: tuple[str, ...] = CATEGORIES
+    scenes: int = 20
+    seed: int = 0
+    num_objects: tuple[int, int] = (1, 4)
+    image_size: tuple[int, int] = (640, 480)
+    spp: int = RenderConfig.spp
+    depth_sensor: str = "active_stereo"
+    min_visible_pixels: int = 100
+    """Objects with fewer first-hit pixels in either view are left out of the evaluation."""
+    grasp: bool = True
+    """Try each estimator's best planned grasp of every object (trial mode)."""
+    qualitative: int = 3
+    """Scenes (the first ones) kept for qualitative sheets."""
+
+    def __post_init__(self) -> None:
+        if not self.estimators:
+            raise ValueError("no estimators given")
+        for c in self.categories:
+            check_category(c)
+        check_sensor(self.depth_sensor)
+        if self.scenes < 1:
+            raise ValueError(f"scenes must be >= 1, got {self.scenes}")
+
+    def env_kwargs(self, ground_truth_maps: bool) -> dict:
+        return {"categories": list(self.categories), "split": self.split, "num_objects": list(self.num_objects),
+                "image_size": list(self.image_size), "spp": self.spp, "depth_sensor": self.depth_sensor,
+                "ground_truth_maps": ground_truth_maps}
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> "BenchmarkConfig":
+        raw = json.loads(text)
+        for key in ("estimators", "categories", "num_objects", "image_size"):
+            raw[key] = tuple(raw[key])
+        return cls(**raw)
+
+
+def scene_id(config: BenchmarkConfig, index: int) -> str:
+    """Stable scene name, e.g. "test-00007"."""
+    return f"{config.split}-{index:05d}"
+
+
+def scene_seed(config: BenchmarkConfig, index: int) -> int:
+    """The env seed of scene `index`: a pure function of (config.seed, index)."""
+    return int(np.random.SeedSequence([config.seed, index]).generate_state(1)[0])

@@ -1,0 +1,118 @@
+"""One benchmark scene: one reset and one render, every estimator on that observation, every
+estimator's best grasp of every object tried from the same saved physics state."""
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass
+
+import numpy as np
+
+from envs.transparent_grasp_env import TransparentGraspEnv
+from eval.bench_config import BenchmarkConfig, scene_id, scene_seed
+from eval.records import make_record
+from grasping.planner import grasp_to_action, plan_grasps
+from perception import Observation, PoseEstimate, make_estimator
+
+
+@dataclass
+class SceneResult:
+    scene: str
+    records: list[dict]
+    qualitative: dict | None = None
+    """Images and poses for a qualitative sheet (first scenes only)."""
+
+
+def _gt(obj: dict) -> dict:
+    return {"R": obj["R"], "t": obj["t"], "extents": obj["extents"], "handle_visible": bool(obj["handle_visible"])}
+
+
+def _pred(e: PoseEstimate) -> dict:
+    return {"R": e.R, "t": e.t, "extents": e.extents, "score": e.score}
+
+
+class SceneRunner:
+    """Owns one env and one instance of every estimator (one per worker process)."""
+
+    def __init__(self, config: BenchmarkConfig):
+        self.config = config
+        self.estimators = {spec: make_estimator(spec, **config.estimator_kwargs.get(spec, {}))
+                           for spec in config.estimators}
+        privileged = any(e.uses_ground_truth for e in self.estimators.values())
+        self.env = TransparentGraspEnv(**config.env_kwargs(ground_truth_maps=privileged))
+
+    def close(self) -> None:
+        self.env.close()
+
+    def run(self, index: int) -> SceneResult:
+        c = self.config
+        name = scene_id(c, index)
+        obs_dict, info = self.env.reset(seed=scene_seed(c, index))
+        obs = Observation.from_dict(obs_dict)
+        right_pixels = {s: int(n) for s, n in zip(*np.unique(obs.instance_mask_right, return_counts=True))}
+        evaluated = [o for o in info["objects"]
+                     if o["pixels"] >= c.min_visible_pixels and right_pixels.get(o["slot"], 0) >= c.min_visible_pixels]
+        ignored = {o["slot"] for o in info["objects"]} - {o["slot"] for o in evaluated}
+        records, poses = [], {}
+        for spec, estimator in self.estimators.items():
+            valid, errors, latency = self._estimate(estimator, obs, info)
+            per_object = latency / max(len(evaluated), 1)
+            poses[estimator.name] = valid
+            for o in evaluated:
+                pred = valid.get(o["slot"])
+                grasp = self._grasp(obs, o["slot"], pred, valid) if c.grasp else None
+                extra = {"error": errors[o["slot"]]} if o["slot"] in errors else {}
+                records.append(make_record(name, estimator.name, o["category"], o["slot"], _gt(o),
+                                           _pred(pred) if pred else None, grasp, per_object,
+                                           instance=o["instance"], visible_fraction=o["visible_fraction"],
+                                           scene_latency_s=latency, **extra))
+            for slot, pred in valid.items():
+                if slot not in {o["slot"] for o in evaluated} and slot not in ignored:
+                    records.append(make_record(name, estimator.name, pred.category, None, None, _pred(pred),
+                                               None, per_object, spurious_slot=slot))
+        qualitative = None
+        if index < c.qualitative:
+            qualitative = {"scene": name, "left_rgb": obs.left_rgb, "depth": obs.depth, "K": obs.K,
+                           "truth": evaluated, "poses": {n: {s: _pred(e) for s, e in v.items()} for n, v in poses.items()},
+                           "extras": {n: {s: e.extras for s, e in v.items()} for n, v in poses.items()}}
+        return SceneResult(name, records, qualitative)
+
+    def _estimate(self, estimator, obs: Observation, info: dict):
+        """(valid estimates by slot, error text by slot, seconds). Raising or NaN output: misses."""
+        errors: dict[int, str] = {}
+        start = time.perf_counter()
+        try:
+            estimates = estimator.estimate(obs, ground_truth=info) if estimator.uses_ground_truth \
+                else estimator.estimate(obs)
+        except Exception as err:  # an estimator's failure is a recorded miss, never a crash of the run
+            latency = time.perf_counter() - start
+            message = f"{type(err).__name__}: {err}"
+            traceback.print_exc(limit=2)
+            return {}, {o["slot"]: message for o in info["objects"]}, latency
+        latency = time.perf_counter() - start
+        valid: dict[int, PoseEstimate] = {}
+        for e in estimates:
+            problems = e.problems()
+            if problems:
+                errors[e.slot] = "invalid estimate: " + "; ".join(problems)
+            elif e.slot not in valid or e.score > valid[e.slot].score:
+                valid[e.slot] = e
+        failures = getattr(estimator, "last_failures", None) or {}
+        for o in info["objects"]:
+            if o["slot"] not in valid and o["slot"] not in errors:
+                errors[o["slot"]] = str(failures.get(o["slot"], "no estimate"))
+        return valid, errors, latency
+
+    def _grasp(self, obs: Observation, slot: int, pred: PoseEstimate | None, valid: dict) -> dict:
+        """The trial of the best planned grasp of `slot` from this estimator's poses."""
+        if pred is None:
+            return {"success": False, "reason": "no_estimate"}
+        others = [e for s, e in valid.items() if s != slot]
+        grasps = plan_grasps(pred, obs.T_world_camera, others)
+        if not grasps:
+            return {"success": False, "reason": "no_grasp_planned"}
+        outcome = self.env.trial(grasp_to_action(grasps[0]))
+        held = outcome["slot"]
+        reason = outcome["reason"] if not outcome["success"] else (None if held == slot else "wrong_object")
+        return {"success": bool(outcome["success"] and held == slot), "reason": reason, "held": held,
+                "kind": grasps[0].kind, "phase": outcome["phase"]}

@@ -1,0 +1,71 @@
+"""Where benchmark scenes run: in this process, in local worker processes, or as Ray tasks.
+
+Every backend yields `SceneResult`s in scene order, so the records file is the same whatever the
+number of workers (apart from latencies).
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+from typing import Iterator
+
+from eval.bench_config import BenchmarkConfig
+from eval.bench_scene import SceneResult, SceneRunner
+
+_runner: SceneRunner | None = None
+
+
+def _init(config: BenchmarkConfig, threads: int) -> None:
+    global _runner
+    os.environ.setdefault("OMP_NUM_THREADS", str(threads))
+    import drjit
+    import torch
+
+    drjit.set_thread_count(threads)
+    torch.set_num_threads(threads)
+    _runner = SceneRunner(config)
+
+
+def _run(index: int) -> SceneResult:
+    return _runner.run(index)
+
+
+def run_local(config: BenchmarkConfig, indices: list[int], workers: int) -> Iterator[SceneResult]:
+    """Scenes in this process (workers <= 1) or in `workers` spawned processes."""
+    if not indices:
+        return
+    if workers <= 1:
+        runner = SceneRunner(config)
+        try:
+            for i in indices:
+                yield runner.run(i)
+        finally:
+            runner.close()
+        return
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    with mp.get_context("spawn").Pool(workers, initializer=_init, initargs=(config, threads)) as pool:
+        yield from pool.imap(_run, indices)
+
+
+def run_ray(config: BenchmarkConfig, indices: list[int], address: str | None, workers: int) -> Iterator[SceneResult]:
+    """Scenes as tasks on `workers` Ray actors (a local Ray instance when `address` is None)."""
+    try:
+        import ray
+    except ImportError as err:
+        raise RuntimeError("--ray needs Ray: pip install 'transparent-grasp[ray]'") from err
+    if not ray.is_initialized():
+        ray.init(address=address, ignore_reinit_error=True, include_dashboard=False,
+                 runtime_env={"working_dir": None} if address is None else None)
+
+    @ray.remote
+    class Worker:
+        def __init__(self, cfg):
+            self.runner = SceneRunner(cfg)
+
+        def run(self, index):
+            return self.runner.run(index)
+
+    actors = [Worker.remote(config) for _ in range(max(1, workers))]
+    pending = {i: actors[k % len(actors)].run.remote(i) for k, i in enumerate(indices)}
+    for i in indices:  # in scene order
+        yield ray.get(pending.pop(i))

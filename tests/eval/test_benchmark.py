@@ -1,0 +1,100 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from eval.bench_config import BenchmarkConfig
+from eval.benchmark import main, run
+from eval.records import read_records
+
+ROOT = Path(__file__).resolve().parents[2]
+SMALL = dict(split="test", scenes=3, num_objects=(1, 2), image_size=(96, 72), spp=2, depth_sensor="heuristic",
+             min_visible_pixels=20, qualitative=1)
+CLI_SMALL = ["--scenes", "3", "--objects", "1", "2", "--image-size", "96", "72", "--spp", "2", "--sensor", "heuristic",
+             "--min-pixels", "20", "--qualitative", "1"]
+
+
+def _content(records):
+    """Records without wall-clock fields (latencies differ run to run)."""
+    return [{k: v for k, v in r.items() if k not in ("latency_s", "scene_latency_s")} for r in records]
+
+
+def test_failing_estimators_become_recorded_misses(tmp_path):
+    config = BenchmarkConfig(estimators=("oracle", "tests.eval.failing_estimators:RaisingEstimator",
+                                         "tests.eval.failing_estimators:NaNEstimator"), **SMALL)
+    records = read_records(run(config, tmp_path, progress=False))
+    by = {e: [r for r in records if r["estimator"] == e] for e in ("oracle", "raising", "nan_pose")}
+    assert by["oracle"] and all(r["pred"] is not None for r in by["oracle"])
+    assert all(r["pred"] is None and "always fails" in r["error"] for r in by["raising"])
+    assert all(r["pred"] is None and "not finite" in r["error"] for r in by["nan_pose"])
+    assert all(r["grasp"] == {"success": False, "reason": "no_estimate"} for r in by["raising"])
+    assert len(by["raising"]) == len(by["oracle"]) == len(by["nan_pose"])
+    assert (tmp_path / "qualitative").is_dir()
+
+
+def test_unknown_estimator_is_a_clear_error(tmp_path, capsys):
+    assert main(["--estimators", "no_such_estimator", "--out", str(tmp_path)]) == 2
+    assert "unknown estimator 'no_such_estimator'" in capsys.readouterr().err
+
+
+def test_workers_one_and_two_write_identical_records(tmp_path):
+    config = BenchmarkConfig(estimators=("oracle",), **SMALL)
+    one = read_records(run(config, tmp_path / "one", workers=1, progress=False))
+    two = read_records(run(config, tmp_path / "two", workers=2, progress=False))
+    assert _content(one) == _content(two) and len(one) > 0
+
+
+def test_a_killed_run_resumes_without_loss_or_duplication(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "eval.benchmark", "--estimators", "oracle", "--out", str(out), "--no-grasp",
+           *CLI_SMALL, "--scenes", "4"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    done = out / "done.txt"
+    deadline = time.time() + 600
+    while time.time() < deadline and not (done.exists() and len(done.read_text().split()) >= 1):
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    finished = len(done.read_text().split())
+    assert 1 <= finished < 4
+    with open(out / "records.jsonl", "a") as f:  # a scene cut short mid-line
+        f.write('{"scene": "test-00003", "estimator": "oracle", "cat')
+    subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True)
+    resumed = read_records(out / "records.jsonl")  # raises on duplicates or broken lines
+    assert sorted({r["scene"] for r in resumed}) == [f"test-0000{i}" for i in range(4)]
+    fresh = read_records(run(BenchmarkConfig(estimators=("oracle",), grasp=False, **{**SMALL, "scenes": 4}),
+                             tmp_path / "fresh", progress=False))
+    assert _content(resumed) == _content(fresh)
+    assert json.loads((out / "metrics.json").read_text())["splits"]["all"]["oracle"]["n_gt"] == len(fresh)
+
+
+@pytest.fixture(scope="module")
+def example_plugin():
+    plugin = ROOT / "examples" / "tgrasp_plugin_example"
+    pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q"]
+    subprocess.run([*pip, "install", "--no-deps", "--no-build-isolation", "-e", str(plugin)], check=True)
+    yield "centroid_depth"
+    subprocess.run([*pip, "uninstall", "-y", "tgrasp-plugin-example"], check=True)
+
+
+def test_the_example_plugin_runs_by_name(example_plugin, tmp_path):
+    result = subprocess.run([sys.executable, "-m", "eval.benchmark", "--estimators", example_plugin, "oracle",
+                             "--out", str(tmp_path), *CLI_SMALL, "--scenes", "2"], cwd=ROOT, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr[-2000:]
+    records = read_records(tmp_path / "records.jsonl")
+    assert {r["estimator"] for r in records} == {"centroid_depth", "oracle"}
+    assert any(r["pred"] is not None for r in records if r["estimator"] == "centroid_depth")
+
+
+def test_ray_backend_matches_local(tmp_path):
+    ray = pytest.importorskip("ray")
+    config = BenchmarkConfig(estimators=("oracle",), **{**SMALL, "scenes": 2})
+    local = read_records(run(config, tmp_path / "local", progress=False))
+    remote = read_records(run(config, tmp_path / "ray", workers=2, use_ray=True, progress=False))
+    ray.shutdown()
+    assert _content(local) == _content(remote)
