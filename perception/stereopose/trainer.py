@@ -6,6 +6,7 @@ loss_curve.png, and resume/state.pt (optimizer and progress; not meant to be com
 """
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections import deque
@@ -15,7 +16,7 @@ from pathlib import Path
 import torch
 from tqdm import tqdm
 
-from perception.stereopose.checkpoint import (CheckpointError, load_config, load_resume_state, save_checkpoint,
+from perception.stereopose.checkpoint import (TRAIN_FILE, CheckpointError, load_config, load_resume_state, save_checkpoint,
                                               save_resume_state)
 from perception.stereopose.config import StereoPoseConfig, TrainConfig
 from perception.stereopose.data import ShardDataset, batch_to, make_loader
@@ -87,7 +88,7 @@ def train(run: TrainRun) -> dict:
     loss_fn = StereoPoseLoss(cfg.loss, cfg.model.crop_size, cfg.model.back_view)
     optimizer = torch.optim.Adam(model.parameters(), lr=t.lr)
     dataset = ShardDataset(run.data, cfg, seed=run.seed, shuffle=True, augment=True, repeat=True)
-    step, samples_seen, elapsed_before = 0, 0, 0.0
+    step, samples_seen, elapsed_before, commands = 0, 0, 0.0, [run.command]
     if run.resume:
         _check_resume_config(run)
         state = load_resume_state(run.out)
@@ -97,11 +98,14 @@ def train(run: TrainRun) -> dict:
         step, samples_seen, elapsed_before = int(state["step"]), int(state["samples_seen"]), float(state["elapsed_s"])
         dataset.start_epoch = math.ceil(samples_seen / dataset.manifest.samples)
         truncate_log(run.out / LOG_FILE, step)
+        previous = run.out / TRAIN_FILE
+        if previous.is_file():
+            commands = json.loads(previous.read_text()).get("commands", []) + commands
     elif (run.out / LOG_FILE).exists():
         (run.out / LOG_FILE).unlink()
     val_spec = ShardDataset(run.val_data, cfg).manifest.spec() if run.val_data else None
     batches = iter(make_loader(dataset, t.batch_size, t.workers))
-    info = {"command": run.command, "config": cfg.name, "data": dataset.manifest.spec(), "val_data": val_spec,
+    info = {"command": run.command, "commands": commands, "config": cfg.name, "data": dataset.manifest.spec(), "val_data": val_spec,
             "seed": run.seed, "device": str(run.device), "threads": torch.get_num_threads(),
             "torch": torch.__version__, "parameters": count_parameters(model), "total_steps": run.steps}
     running, recent = RunningMeans(), deque(maxlen=max(50, t.log_every))

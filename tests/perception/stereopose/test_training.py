@@ -106,6 +106,7 @@ def test_training_command_writes_a_checkpoint_resumes_and_evaluates(tmp_path, sh
     assert (out / "model.pt").stat().st_size < 25e6
     resumed = train_main(tiny_cli(shard_dir, out, "--steps", "6", "--resume"))
     assert resumed["steps"] == 6 and resumed["samples_seen"] == 24
+    assert len(resumed["commands"]) == 2 and "--resume" in resumed["commands"][1]
     steps = [r["step"] for r in map(json.loads, (out / "loss_log.jsonl").read_text().splitlines())
              if r["kind"] == "train"]
     assert steps == [2, 4, 6]
