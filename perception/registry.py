@@ -12,6 +12,7 @@ ENTRY_POINT_GROUP = "transparent_grasp.estimators"
 
 BUILTIN: dict[str, str] = {
     "oracle": "perception.oracle:OracleEstimator",
+    "stereopose": "perception.stereopose.estimator:StereoPoseEstimator",
 }
 """Built-in estimator names and the factories they resolve to (imported lazily)."""
 

@@ -1,0 +1,184 @@
+"""The registered `stereopose` estimator: stereo crops -> StereoPoseNet -> pose solver.
+
+    est = make_estimator("stereopose")                       # the shipped cpu checkpoint
+    est = make_estimator("stereopose", mode="umeyama")       # the conventional 3D-3D fit
+    est = make_estimator("stereopose", use_back=False)       # no back-view NOCS in PnP
+    estimates = est.estimate(Observation.from_dict(obs))
+    est.last_report["failures"]                              # {slot: reason} of skipped objects
+
+Per occupied slot: square crops sharing rows and size around the left/right masks
+(`stereo_boxes`, margin 1.25) resampled to the model's crop size exactly as the training data
+were cut, M mask pixels per view drawn by a generator seeded with (seed, slot, view), one
+batched forward pass for all objects of the observation, crop pixels mapped to full-image
+coordinates, then `perception.stereopose.solver.solve` per object.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+import assets
+from assets.categories import CATEGORIES
+from perception.api import Observation, PoseEstimate, PoseEstimator
+from perception.crops import CropBox, crop_image, stereo_boxes
+from perception.stereopose.checkpoint import CheckpointError, load_model
+from perception.stereopose.config import StereoPoseConfig
+from perception.stereopose.evaluate_nocs import resolve_device
+from perception.stereopose.model import StereoPoseNet
+from perception.stereopose.preprocess import normalize_rgb, pixels_to_uv, sample_mask_pixels
+from perception.stereopose.solver import solve
+from perception.stereopose.solver_types import PoseSolution, SolverConfig, StereoCorrespondences
+
+DEFAULT_CHECKPOINT = Path(assets.__file__).resolve().parent / "checkpoints" / "stereopose_cpu"
+"""The shipped checkpoint (cpu config)."""
+MAKE_CHECKPOINT = ("python -m perception.datagen --split train --scenes N --out data/stereopose_train --workers 2 "
+                   "&& python -m perception.train --config cpu --data data/stereopose_train --out {path}")
+"""How to make the checkpoint when it is missing (see README / perception.train)."""
+VIEWS = ("left", "right")
+
+
+@dataclass
+class ObjectCrop:
+    """Network inputs of one object: normalised crops (3, S, S), sampled crop pixels (M, 2) (row, col)."""
+
+    slot: int
+    category: str
+    boxes: tuple[CropBox, CropBox]
+    rgb: tuple[np.ndarray, np.ndarray]
+    pixels: tuple[np.ndarray, np.ndarray]
+
+
+def load_network(checkpoint: str | Path, device: torch.device) -> StereoPoseNet:
+    """The checkpoint's network, or a CheckpointError naming the path and how to make it."""
+    try:
+        return load_model(checkpoint, device)
+    except CheckpointError as err:
+        raise CheckpointError(f"StereoPose checkpoint {checkpoint} is missing or unusable: {err}. "
+                              f"Make it with: {MAKE_CHECKPOINT.format(path=checkpoint)}") from err
+
+
+def prepare_object(obs: Observation, slot: int, category: str, config: StereoPoseConfig, margin: float,
+                   n_points: int, seed: int) -> ObjectCrop | str:
+    """Crops and sampled pixels of one slot, or the reason it cannot be estimated.
+
+    The crops are resampled like the training data (`perception.stereopose.datagen`): bilinear
+    RGB and nearest-pixel masks at the model's crop size; pixels come from Generator((seed, slot, view)).
+    """
+    m, data = config.model, config.data
+    masks = (obs.instance_mask == slot, obs.instance_mask_right == slot)
+    boxes = stereo_boxes(masks[0], masks[1], margin=margin)
+    if boxes is None:
+        return "empty mask in the " + ("left" if not masks[0].any() else "right") + " view"
+    rgb, pixels = [], []
+    for v, (view, image, mask, box) in enumerate(zip(VIEWS, (obs.left_rgb, obs.right_rgb), masks, boxes)):
+        crop_mask = crop_image(mask.astype(np.uint8), box, m.crop_size, nearest=True) > 0
+        if crop_mask.sum() < data.min_mask_pixels:
+            return (f"mask too small: {int(crop_mask.sum())} {view} crop pixels at {m.crop_size} px "
+                    f"(need {data.min_mask_pixels})")
+        crop = crop_image(image, box, m.crop_size).astype(np.float32) / 255.0
+        rgb.append(normalize_rgb(crop, data.rgb_mean, data.rgb_std))
+        pixels.append(sample_mask_pixels(crop_mask, n_points, np.random.default_rng([seed, slot, v])))
+    return ObjectCrop(slot, category, boxes, (rgb[0], rgb[1]), (pixels[0], pixels[1]))
+
+
+@torch.inference_mode()
+def predict_nocs(model: StereoPoseNet, crops: list[ObjectCrop], device: torch.device) -> dict[str, np.ndarray]:
+    """One forward pass over all crops: '{view}_{surface}' (B, M, 3) and 'reconstruction' (B, N, 3)."""
+    def stack(arrays) -> torch.Tensor:
+        return torch.from_numpy(np.stack(arrays)).to(device)
+
+    out = model(stack([c.rgb[0] for c in crops]), stack([c.rgb[1] for c in crops]),
+                stack([pixels_to_uv(c.pixels[0]) for c in crops]), stack([pixels_to_uv(c.pixels[1]) for c in crops]),
+                stack([np.int64(CATEGORIES.index(c.category)) for c in crops]))
+    keys = [f"{v}_{s}" for v in VIEWS for s in model.surfaces] + ["reconstruction"]
+    return {k: out[k].float().cpu().numpy() for k in keys}
+
+
+def correspondences(crop: ObjectCrop, nocs: dict[str, np.ndarray], b: int, obs: Observation, crop_size: int,
+                    use_back: bool) -> StereoCorrespondences:
+    """Solver input of batch item b: unique sampled pixels in full-image coordinates and their NOCS."""
+    views = {}
+    for v, view in enumerate(VIEWS):
+        _, first = np.unique(crop.pixels[v], axis=0, return_index=True)
+        first = np.sort(first)
+        views[view] = (crop.boxes[v].to_full(crop.pixels[v][first], crop_size), first)
+    def surface(view: str, name: str):
+        key = f"{view}_{name}"
+        return nocs[key][b][views[view][1]] if key in nocs else None
+    back = use_back and "left_back" in nocs
+    return StereoCorrespondences(
+        views["left"][0], views["right"][0], surface("left", "front"), surface("right", "front"), obs.K,
+        obs.baseline, crop.category, surface("left", "back") if back else None,
+        surface("right", "back") if back else None, shape=nocs["reconstruction"][b],
+        pixel_scale=crop.boxes[0].size / crop_size)
+
+
+class StereoPoseEstimator(PoseEstimator):
+    """StereoPose (paper §III) on the observation's stereo RGB and masks; no depth, no ground truth.
+
+    checkpoint: directory of `perception.stereopose.checkpoint` (default: the shipped cpu one);
+    device: 'auto' (CUDA when present), 'cpu', 'cuda', ...; mode: 'decoupled' (paper) or
+    'umeyama' (3D-3D fit); use_back: back-view correspondences in PnP (the network's back maps
+    still help the stereo matching); n_points: sampled pixels per view (default the config's M);
+    solver: SolverConfig field overrides (dict) or a SolverConfig; max_batch: objects per forward.
+    After each call, `last_report` holds {slot: reason} failures and the network/solver timings.
+    """
+
+    def __init__(self, checkpoint: str | Path | None = None, device: str = "auto", mode: str = "decoupled",
+                 use_back: bool = True, n_points: int | None = None, margin: float = 1.25, seed: int = 0,
+                 solver: SolverConfig | dict | None = None, max_batch: int = 16):
+        self.checkpoint = Path(checkpoint) if checkpoint is not None else DEFAULT_CHECKPOINT
+        self.device = resolve_device(device)
+        self.model = load_network(self.checkpoint, self.device)
+        if use_back and not self.model.config.model.back_view:
+            raise ValueError(f"checkpoint {self.checkpoint} predicts no back-view NOCS; pass use_back=False")
+        base = solver if isinstance(solver, SolverConfig) else SolverConfig(**(solver or {}))
+        self.solver_config = replace(base, mode=mode, back_in_pnp=use_back)
+        self.n_points = int(n_points or self.model.config.model.n_sample_points)
+        self.margin, self.seed, self.max_batch = float(margin), int(seed), max(1, int(max_batch))
+        self.name = "stereopose" + ("_umeyama" if mode == "umeyama" else "") + ("" if use_back else "_noback")
+        self.last_report: dict = {}
+
+    @property
+    def last_failures(self) -> dict[int, str]:
+        """{slot: reason} of the objects the last call could not pose (read by eval.benchmark)."""
+        return dict(self.last_report.get("failures", {}))
+
+    def estimate(self, obs: Observation) -> list[PoseEstimate]:
+        """Estimates for the slots the solver could pose; the others are in last_report['failures']."""
+        start = time.perf_counter()
+        failures: dict[int, str] = {}
+        crops = []
+        for slot, category in obs.slots():
+            crop = prepare_object(obs, slot, category, self.model.config, self.margin, self.n_points, self.seed)
+            if isinstance(crop, str):
+                failures[slot] = crop
+            else:
+                crops.append(crop)
+        nocs: dict[str, np.ndarray] = {}
+        for i in range(0, len(crops), self.max_batch):
+            part = predict_nocs(self.model, crops[i:i + self.max_batch], self.device)
+            nocs = part if not nocs else {k: np.concatenate([nocs[k], part[k]]) for k in nocs}
+        network_s = time.perf_counter() - start
+        share = network_s / max(len(crops), 1)
+        estimates, solver_s = [], {}
+        for b, crop in enumerate(crops):
+            t0 = time.perf_counter()
+            result = solve(correspondences(crop, nocs, b, obs, self.model.config.model.crop_size,
+                                           self.solver_config.back_in_stereo), self.solver_config)
+            solver_s[crop.slot] = time.perf_counter() - t0
+            if not isinstance(result, PoseSolution):
+                failures[crop.slot] = result.reason
+                continue
+            extras = {"scale": result.scale, "inlier_ratio": result.score, "solver": result.info,
+                      "network_s": share, "solver_s": solver_s[crop.slot], "latency_s": share + solver_s[crop.slot]}
+            estimates.append(PoseEstimate(crop.slot, crop.category, result.R, result.t, result.extents,
+                                          result.score, extras))
+        self.last_report = {"failures": failures, "objects": len(obs.slots()), "network_s": network_s,
+                            "network_s_per_object": share, "solver_s": solver_s,
+                            "total_s": time.perf_counter() - start}
+        return estimates
