@@ -91,6 +91,7 @@ def test_the_example_plugin_runs_by_name(example_plugin, tmp_path):
     assert any(r["pred"] is not None for r in records if r["estimator"] == "centroid_depth")
 
 
+@pytest.mark.slow
 def test_ray_backend_matches_local(tmp_path):
     ray = pytest.importorskip("ray")
     config = BenchmarkConfig(estimators=("oracle",), **{**SMALL, "scenes": 2})
