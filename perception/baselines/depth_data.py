@@ -1,0 +1,136 @@
+"""Render depth-completion frames into `depth-completion-shards-v1` shards.
+
+    python -m perception.baselines.depth_data --split train --scenes 2000 --out data/depth_train --workers 2
+    python -m perception.baselines.depth_data --split test --scenes 200 --out data/depth_test --workers 2
+
+Frame i is a pure function of (--seed, i); shard k holds frames [k * per, (k + 1) * per).
+Shards are written atomically, so an interrupted run resumes where it stopped (finished shards
+are skipped) and produces the same data.
+"""
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from assets import CATEGORIES
+from perception.baselines.depth_frames import FrameConfig, FrameWorker
+from perception.baselines.depth_shards import shard_name, write_depth_manifest, write_depth_shard
+
+_worker: FrameWorker | None = None
+
+
+def _init(config: FrameConfig, backend: str | None, threads: int) -> None:
+    global _worker
+    import drjit
+
+    drjit.set_thread_count(threads)
+    _worker = FrameWorker(config, backend)
+
+
+def _frame(index: int) -> tuple[int, dict]:
+    return index, _worker.frame(index)
+
+
+class _Inline:
+    """A single-process stand-in for a Pool (same initialiser, same order)."""
+
+    def __init__(self, config: FrameConfig, backend: str | None, threads: int):
+        _init(config, backend, threads)
+
+    def imap(self, fn, items):
+        return map(fn, items)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        _worker.close()
+
+
+def manifest_record(config: FrameConfig) -> dict:
+    return {"width": config.out_width, "height": config.out_height, "max_objects": config.max_objects,
+            "split": config.split, "categories": list(config.categories), "seed": config.seed,
+            "generator": config.record()}
+
+
+def generate(config: FrameConfig, scenes: int, out: Path, workers: int = 1, backend: str | None = None,
+             progress: bool = True) -> dict:
+    """Render `scenes` frames into shards under `out`, skipping finished shards; returns the manifest."""
+    if scenes < 1:
+        raise ValueError(f"--scenes must be >= 1, got {scenes}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    per = config.scenes_per_shard
+    counts: dict[int, int] = {}
+    todo: list[int] = []
+    for k in range((scenes + per - 1) // per):
+        path = out / shard_name(k)
+        if path.exists():
+            with np.load(path) as z:
+                counts[k] = int(z["scene"].shape[0])
+        else:
+            todo += list(range(k * per, min((k + 1) * per, scenes)))
+    record = manifest_record(config)
+    pending: dict[int, list[dict]] = {}
+    threads = max(1, (os.cpu_count() or 1) // max(workers, 1))
+    start = time.perf_counter()
+    bar = tqdm(total=len(todo), desc=f"depth frames {config.split}", unit="frame", disable=not progress)
+    pool = (mp.get_context("spawn").Pool(workers, initializer=_init, initargs=(config, backend, threads))
+            if workers > 1 else _Inline(config, backend, threads))
+    with pool:
+        for index, frame in pool.imap(_frame, todo):
+            k = index // per
+            pending.setdefault(k, []).append(frame)
+            bar.update(1)
+            if len(pending[k]) == min((k + 1) * per, scenes) - k * per:
+                frames = sorted(pending.pop(k), key=lambda f: int(f["scene"]))
+                counts[k] = write_depth_shard(out / shard_name(k), frames, config.out_height, config.out_width,
+                                              config.max_objects)
+                write_depth_manifest(out, record, counts, scenes, per)
+    bar.close()
+    manifest = write_depth_manifest(out, record, counts, scenes, per)
+    manifest["seconds"] = time.perf_counter() - start
+    return manifest
+
+
+def main(argv: list[str] | None = None) -> dict:
+    defaults = FrameConfig()
+    p = argparse.ArgumentParser(prog="python -m perception.baselines.depth_data", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--split", default="train", choices=("train", "test"))
+    p.add_argument("--categories", nargs="+", default=list(CATEGORIES))
+    p.add_argument("--scenes", type=int, required=True, help="number of frames (one per scene)")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--size", type=int, nargs=2, default=(defaults.width, defaults.height), metavar=("W", "H"),
+                   help="render (sensor) resolution")
+    p.add_argument("--fx", type=float, default=None, help="focal length (px); default 600 x W / 640 as the env")
+    p.add_argument("--out-size", type=int, nargs=2, default=(defaults.out_width, defaults.out_height),
+                   metavar=("W", "H"), help="stored resolution")
+    p.add_argument("--spp", type=int, default=defaults.spp)
+    p.add_argument("--objects", type=int, nargs=2, default=defaults.num_objects, metavar=("MIN", "MAX"))
+    p.add_argument("--scenes-per-shard", type=int, default=defaults.scenes_per_shard)
+    p.add_argument("--instances", type=int, default=None, help="instances per category (default: all)")
+    p.add_argument("--backend", default=None)
+    p.add_argument("--no-progress", action="store_true")
+    args = p.parse_args(argv)
+    width, height = args.size
+    config = FrameConfig(split=args.split, categories=tuple(args.categories), seed=args.seed, width=width,
+                         height=height, fx=args.fx or 600.0 * width / 640, spp=args.spp,
+                         num_objects=tuple(args.objects), out_width=args.out_size[0], out_height=args.out_size[1],
+                         scenes_per_shard=args.scenes_per_shard, instances=args.instances)
+    manifest = generate(config, args.scenes, args.out, args.workers, args.backend, not args.no_progress)
+    print(f"{sum(s['samples'] for s in manifest['shards'])} frames in {len(manifest['shards'])} shards under "
+          f"{args.out} ({manifest['seconds']:.0f} s this run)")
+    return manifest
+
+
+if __name__ == "__main__":
+    main()

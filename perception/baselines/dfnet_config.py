@@ -1,0 +1,128 @@
+"""DFNet (depth completion) configuration: dataclasses with a docstring per field, presets.
+
+    cfg = get_dfnet_config("cpu")                 # or "paper"
+    cfg = apply_overrides(cfg, ["train.lr=3e-4"])  # perception.baselines.config_io
+
+Depth clip range: our camera is 0.45–0.75 m from the table centre at 30–65° elevation, so the
+glassware lies 0.3–1.1 m away (TransCG's [0.3, 1.0] m would cut the far objects); table and
+backdrop pixels beyond 1.3 m are clipped to it in input and target alike.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+
+@dataclass
+class DFNetModelConfig:
+    """Shape of the dense-block U-Net."""
+
+    channels: tuple[int, ...] = (32, 64, 96, 128, 160)
+    """Output channels of each scale's dense block, full resolution first; len - 1 = downsamplings."""
+    growth: int = 16
+    """Channels each dense layer adds (DenseNet's k)."""
+    layers: int = 4
+    """Dense layers per block."""
+    stem_stride: int = 1
+    """1: the first dense block runs at the input resolution (TransCG); 2: a strided stem halves
+    it and a light full-resolution head (upsampled features + RGB + depth) restores it (CPU)."""
+    depth_min: float = 0.3
+    """Lower end of the depth clip range (m); see the module docstring."""
+    depth_max: float = 1.3
+    """Upper end of the depth clip range (m)."""
+
+
+@dataclass
+class DepthLossConfig:
+    """Masked MSE plus a surface-normal term."""
+
+    w_depth: float = 1.0
+    """Weight of the masked MSE (metres^2) on pixels with a ground-truth depth."""
+    w_normal: float = 0.01
+    """Weight of the mean (1 - cos) between normals of the prediction and of the ground truth."""
+    object_weight: float = 5.0
+    """Per-pixel weight of object pixels (others weigh 1) in both terms."""
+
+
+@dataclass
+class DepthDataConfig:
+    """Input normalisation and augmentation."""
+
+    rgb_mean: tuple[float, float, float] = (0.485, 0.456, 0.406)
+    """Per-channel mean subtracted from RGB in [0, 1]."""
+    rgb_std: tuple[float, float, float] = (0.229, 0.224, 0.225)
+    """Per-channel std dividing RGB in [0, 1]."""
+    jitter: float = 0.2
+    """Brightness/contrast/saturation jitter range for training (factor in [1 - j, 1 + j])."""
+    jitter_noise: float = 0.01
+    """Std of per-pixel Gaussian RGB noise for training."""
+    flip: bool = True
+    """Random horizontal flips for training (intrinsics mirrored to match)."""
+    shards_in_memory: int = 2
+    """Shards decoded and mixed together by one loader worker."""
+
+
+@dataclass
+class DFNetTrainConfig:
+    """Optimisation schedule."""
+
+    batch_size: int = 8
+    """Frames per step."""
+    lr: float = 1e-3
+    """Adam learning rate (TransCG: 1e-3)."""
+    lr_milestones: tuple[float, ...] = (0.5, 0.8)
+    """Fractions of the total steps at which the learning rate is multiplied by `lr_gamma`."""
+    lr_gamma: float = 0.2
+    """Step-decay factor."""
+    steps: int = 20000
+    """Total optimisation steps (overridden by --steps / --epochs)."""
+    grad_clip: float = 5.0
+    """Max global gradient norm (0 = none)."""
+    log_every: int = 20
+    """Steps between loss-log lines."""
+    checkpoint_every: int = 500
+    """Steps between checkpoints and loss-curve plots."""
+    val_every: int = 500
+    """Steps between validation passes when --val-data is given."""
+    val_batches: int = 8
+    """Batches per validation pass."""
+    workers: int = 1
+    """DataLoader worker processes."""
+
+
+@dataclass
+class DFNetConfig:
+    """Everything that defines a DFNet model and its training."""
+
+    name: str = "paper"
+    """Preset the config started from."""
+    model: DFNetModelConfig = field(default_factory=DFNetModelConfig)
+    """Network shape and depth range."""
+    loss: DepthLossConfig = field(default_factory=DepthLossConfig)
+    """Loss weights."""
+    data: DepthDataConfig = field(default_factory=DepthDataConfig)
+    """Loader settings."""
+    train: DFNetTrainConfig = field(default_factory=DFNetTrainConfig)
+    """Optimisation schedule."""
+
+
+def paper_dfnet_config() -> DFNetConfig:
+    """TransCG-like: about 1 M parameters at 320 x 240, batch 16 (meant for a GPU)."""
+    return DFNetConfig(name="paper", train=DFNetTrainConfig(batch_size=16, steps=20000))
+
+
+def cpu_dfnet_config() -> DFNetConfig:
+    """For 2 CPU cores: the same dense blocks behind a stride-2 stem (features at 160 x 120, a
+    full-resolution head), batch 4, 1000 steps (see `python -m perception.baselines.step_time`)."""
+    return DFNetConfig(name="cpu", model=DFNetModelConfig(stem_stride=2),
+                       train=DFNetTrainConfig(batch_size=4, steps=1000, checkpoint_every=250, val_every=250,
+                                              log_every=10))
+
+
+DFNET_PRESETS = {"paper": paper_dfnet_config, "cpu": cpu_dfnet_config}
+
+
+def get_dfnet_config(name: str) -> DFNetConfig:
+    if name not in DFNET_PRESETS:
+        raise ValueError(f"unknown DFNet config {name!r}; expected one of {', '.join(DFNET_PRESETS)}")
+    return DFNET_PRESETS[name]()
