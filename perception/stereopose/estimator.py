@@ -72,7 +72,7 @@ def prepare_object(obs: Observation, slot: int, category: str, config: StereoPos
     masks = (obs.instance_mask == slot, obs.instance_mask_right == slot)
     boxes = stereo_boxes(masks[0], masks[1], margin=margin)
     if boxes is None:
-        return "empty mask in the " + ("left" if not masks[0].any() else "right") + " view"
+        return "empty mask: no " + ("left" if not masks[0].any() else "right") + " pixels"
     rgb, pixels = [], []
     for v, (view, image, mask, box) in enumerate(zip(VIEWS, (obs.left_rgb, obs.right_rgb), masks, boxes)):
         crop_mask = crop_image(mask.astype(np.uint8), box, m.crop_size, nearest=True) > 0

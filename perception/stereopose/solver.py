@@ -116,7 +116,7 @@ def stereo_scale(tri: Triangulated, config: SolverConfig, info: dict) -> float:
 def check_scale(s: float, config: SolverConfig) -> None:
     lo, hi = config.scale_range
     if not np.isfinite(s) or not lo <= s <= hi:
-        raise SolverError(f"implausible scale {s:.4g} m (outside [{lo}, {hi}])")
+        raise SolverError(f"implausible scale: {s:.4g} m is outside [{lo}, {hi}]")
 
 
 def pnp_correspondences(data: StereoCorrespondences, config: SolverConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -138,11 +138,11 @@ def finish(R: np.ndarray, t: np.ndarray, s: float, score: float, data: StereoCor
         shape = np.concatenate([q for _, ql, qr in _surfaces(data, True) for q in (ql, qr)])
     extents = shape_extents(shape, s, config.extents_from)
     if not (is_rotation(R, 1e-6) and np.all(np.isfinite(t)) and np.all(np.isfinite(extents)) and np.isfinite(score)):
-        raise SolverError("non-finite or improper pose")
+        raise SolverError("non-finite result: the pose or the extents are not finite, or R is improper")
     if np.any(extents <= 0):
         raise SolverError(f"degenerate geometry: non-positive extents {np.round(extents, 4).tolist()}")
     if t[2] <= 0:
-        raise SolverError("the pose puts the object behind the camera")
+        raise SolverError("implausible pose: the object is behind the camera")
     return PoseSolution(R, t, float(s), extents, float(score), info)
 
 
@@ -162,7 +162,7 @@ def solve_decoupled(data: StereoCorrespondences, config: SolverConfig, info: dic
         k = depth_rescale_factor(tri.points, tri.nocs, pnp.R, pnp.t, s, config.rescale_trim)
         info.update(rescale=float(k))
         if not np.isfinite(k) or abs(k - 1.0) > config.max_rescale:
-            raise SolverError(f"depth rescale factor {k:.3g} is inconsistent with the PnP pose "
+            raise SolverError(f"depth rescale failed: factor {k:.3g} is inconsistent with the PnP pose "
                               f"(|k - 1| > {config.max_rescale})")
         t = k * pnp.t
     return finish(pnp.R, t, s, float(pnp.inliers.mean()), data, config, info)

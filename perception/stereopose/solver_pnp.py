@@ -43,7 +43,7 @@ def solve_pnp_ransac(object_points: np.ndarray, image_points: np.ndarray, K: np.
     """
     n = len(object_points)
     if n < 6:
-        raise SolverError(f"too few 2D-3D correspondences for PnP ({n} < 6)")
+        raise SolverError(f"PnP failed: too few 2D-3D correspondences ({n} < 6)")
     obj = np.ascontiguousarray(object_points, np.float64).reshape(-1, 1, 3)
     img = np.ascontiguousarray(image_points, np.float64).reshape(-1, 1, 2)
     try:
@@ -51,24 +51,24 @@ def solve_pnp_ransac(object_points: np.ndarray, image_points: np.ndarray, K: np.
             obj, img, K, None, iterationsCount=int(iterations), reprojectionError=float(reproj_px),
             confidence=float(confidence), flags=cv2.SOLVEPNP_EPNP)
     except cv2.error as err:
-        raise SolverError(f"PnP failed in OpenCV ({str(err).strip().splitlines()[-1]})") from None
+        raise SolverError(f"PnP failed: OpenCV error ({str(err).strip().splitlines()[-1]})") from None
     if not ok or inliers is None or len(inliers) < 6:
-        raise SolverError("PnP RANSAC found no pose with at least 6 inliers")
+        raise SolverError("PnP failed: RANSAC found no pose with at least 6 inliers")
     mask = np.zeros(n, bool)
     mask[inliers.ravel()] = True
     try:
         rvec, tvec = cv2.solvePnPRefineLM(obj[mask], img[mask], K, None, rvec, tvec)
     except cv2.error as err:
-        raise SolverError(f"PnP refinement failed in OpenCV ({str(err).strip().splitlines()[-1]})") from None
+        raise SolverError(f"PnP failed: OpenCV error in the refinement ({str(err).strip().splitlines()[-1]})") from None
     R = cv2.Rodrigues(rvec)[0]
     t = tvec.ravel().astype(np.float64)
     if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
-        raise SolverError("PnP returned a non-finite pose")
+        raise SolverError("PnP failed: non-finite pose")
     err = reprojection_errors(object_points, image_points, R, t, K)
     mask = err <= reproj_px
     ratio = mask.mean()
     if mask.sum() < 6 or ratio < min_inlier_ratio:
-        raise SolverError(f"PnP inlier ratio {ratio:.2f} below {min_inlier_ratio:.2f} ({mask.sum()} of {n})")
+        raise SolverError(f"PnP failed: inlier ratio {ratio:.2f} below {min_inlier_ratio:.2f} ({mask.sum()} of {n})")
     if t[2] <= 0:
-        raise SolverError("PnP put the object behind the camera")
+        raise SolverError("PnP failed: the object is behind the camera")
     return PnPResult(R, t, mask, float(np.sqrt(np.mean(err[mask] ** 2))))

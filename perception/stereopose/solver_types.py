@@ -171,7 +171,9 @@ class PoseSolution:
 
 @dataclass
 class SolveFailure:
-    """No pose for this object; `reason` says why (human-readable, stable first words)."""
+    """No pose for this object; `reason` = "<kind>: <details>" with a stable kind ("too few points",
+    "too few matches", "degenerate geometry", "implausible scale", "PnP failed", "3D-3D fit failed",
+    "depth rescale failed", "non-finite result", "implausible pose")."""
 
     reason: str
     info: dict = field(default_factory=dict)

@@ -55,7 +55,7 @@ def ransac_similarity(src: np.ndarray, dst: np.ndarray, rng: np.random.Generator
     """
     n = len(src)
     if n < max(sample, 3):
-        raise SolverError(f"too few 3D-3D correspondences ({n} < {max(sample, 3)})")
+        raise SolverError(f"3D-3D fit failed: too few correspondences ({n} < {max(sample, 3)})")
     diameter = 2.0 * float(np.linalg.norm(src - src.mean(axis=0), axis=1).max())
     if diameter <= 0:
         raise SolverError("degenerate geometry: source points coincide")
@@ -77,10 +77,10 @@ def ransac_similarity(src: np.ndarray, dst: np.ndarray, rng: np.random.Generator
             needed = _iterations_needed(float(best.mean()), sample, confidence)
     ratio = float(best.mean())
     if ratio < min_inlier_ratio or best.sum() < 3:
-        raise SolverError(f"3D-3D RANSAC inlier ratio {ratio:.2f} below {min_inlier_ratio:.2f}")
+        raise SolverError(f"3D-3D fit failed: RANSAC inlier ratio {ratio:.2f} below {min_inlier_ratio:.2f}")
     s, R, t = umeyama(src[best], dst[best])
     if not (np.isfinite(s) and s > 0 and np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
-        raise SolverError("3D-3D fit returned a non-finite or non-positive similarity")
+        raise SolverError("3D-3D fit failed: non-finite or non-positive similarity")
     return Similarity(s, R, t, best)
 
 
