@@ -15,7 +15,7 @@ coordinates, then `perception.stereopose.solver.solve` per object.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -136,7 +136,14 @@ class StereoPoseEstimator(PoseEstimator):
         self.model = load_network(self.checkpoint, self.device)
         if use_back and not self.model.config.model.back_view:
             raise ValueError(f"checkpoint {self.checkpoint} predicts no back-view NOCS; pass use_back=False")
-        base = solver if isinstance(solver, SolverConfig) else SolverConfig(**(solver or {}))
+        if isinstance(solver, SolverConfig):
+            base = solver
+        else:
+            known = {f.name for f in fields(SolverConfig)}
+            unknown = sorted(set(solver or {}) - known)
+            if unknown:
+                raise ValueError(f"unknown SolverConfig field(s) {unknown}; known: {sorted(known)}")
+            base = SolverConfig(**(solver or {}))
         self.solver_config = replace(base, mode=mode, back_in_pnp=use_back)
         self.n_points = int(n_points or self.model.config.model.n_sample_points)
         self.margin, self.seed, self.max_batch = float(margin), int(seed), max(1, int(max_batch))

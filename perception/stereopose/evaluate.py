@@ -3,6 +3,7 @@
     python -m perception.stereopose.evaluate --splits bottle bottle_cup mug --objects 200 --out DIR \
         [--estimators stereopose stereopose_umeyama stereopose_noback oracle_5mm_5deg] [--workers N]
         [--checkpoint DIR] [--seed 0] [--image-size 640 480] [--spp N] [--device auto] [--threads T]
+        [--points M] [--solver FIELD=VALUE ...]
 
 Per split (bottle; bottle + cup; mug) test scenes are rendered with the env (the split's
 categories, stereo RGB only: depth_sensor "none") and every listed estimator runs on the same
@@ -51,20 +52,28 @@ class EvalSettings:
     seed: int = 0
     min_pixels: int = 100
     """An object counts when it has this many first-hit pixels in each view (as eval.benchmark)."""
+    stereopose: tuple[tuple[str, object], ...] = ()
+    """Extra StereoPoseEstimator keyword arguments, e.g. (("n_points", 512), ("solver", {...}))."""
+
+    def stereopose_kwargs(self) -> dict:
+        return dict(self.stereopose)
 
 
-def build_estimator(name: str, checkpoint: str | None = None, device: str = "auto"):
-    """The estimator called `name` (see the module docstring)."""
+def build_estimator(name: str, checkpoint: str | None = None, device: str = "auto", seed: int = 0,
+                    stereopose: dict | None = None):
+    """The estimator called `name` (see the module docstring); `seed` seeds the oracle's noise and
+    `stereopose` holds extra StereoPoseEstimator keyword arguments."""
     from perception.registry import make_estimator
     from perception.stereopose.estimator import StereoPoseEstimator
 
     variant = re.fullmatch(r"stereopose(_umeyama)?(_noback)?", name)
     if variant:
         return StereoPoseEstimator(checkpoint, device=device, mode="umeyama" if variant[1] else "decoupled",
-                                   use_back=not variant[2])
+                                   use_back=not variant[2], **(stereopose or {}))
     noisy = re.fullmatch(r"oracle_([0-9.]+)mm_([0-9.]+)deg", name)
     if noisy:
-        return make_estimator("oracle", translation_noise_m=float(noisy[1]) / 1000, rotation_noise_deg=float(noisy[2]))
+        return make_estimator("oracle", translation_noise_m=float(noisy[1]) / 1000, rotation_noise_deg=float(noisy[2]),
+                              seed=seed)
     return make_estimator(name)
 
 
@@ -72,7 +81,8 @@ def benchmark_config(settings: EvalSettings, split: str, scenes: int = 1):
     """The eval.benchmark configuration describing this split's run (scene ids, seeds, resume key)."""
     from eval.bench_config import BenchmarkConfig
 
-    kwargs = {"estimators": settings.estimators, "estimator_kwargs": {"checkpoint": settings.checkpoint},
+    kwargs = {"estimators": settings.estimators,
+              "estimator_kwargs": {"checkpoint": settings.checkpoint, **settings.stereopose_kwargs()},
               "split": "test", "categories": SPLITS[split], "scenes": scenes, "seed": settings.seed,
               "image_size": tuple(settings.image_size), "depth_sensor": "none",
               "min_visible_pixels": settings.min_pixels, "grasp": False, "qualitative": 0}
@@ -89,7 +99,8 @@ class SceneEvaluator:
 
         self.config = benchmark_config(settings, split)
         self.env = TransparentGraspEnv(**self.config.env_kwargs(ground_truth_maps=False))
-        self.estimators = [build_estimator(n, settings.checkpoint, settings.device) for n in settings.estimators]
+        self.estimators = [build_estimator(n, settings.checkpoint, settings.device, stereopose=settings.stereopose_kwargs())
+                           for n in settings.estimators]
 
     def run(self, index: int) -> tuple[str, list[dict], int]:
         """(scene id, records, number of evaluated objects)."""
@@ -97,14 +108,16 @@ class SceneEvaluator:
         from eval.records import make_record
         from perception import Observation
 
-        name = scene_id(self.config, index)
-        obs_dict, info = self.env.reset(seed=scene_seed(self.config, index))
+        name, seed = scene_id(self.config, index), scene_seed(self.config, index)
+        obs_dict, info = self.env.reset(seed=seed)
         obs = Observation.from_dict(obs_dict)
         right = dict(zip(*np.unique(obs.instance_mask_right, return_counts=True)))
         evaluated = [o for o in info["objects"] if o["pixels"] >= self.config.min_visible_pixels
                      and right.get(o["slot"], 0) >= self.config.min_visible_pixels]
         records = []
-        for estimator in self.estimators:
+        for spec, estimator in zip(self.config.estimators, self.estimators):
+            if spec.startswith("oracle"):  # noise drawn per scene: the same whatever the worker
+                estimator = build_estimator(spec, seed=seed)
             estimates, errors, times = self._estimate(estimator, obs, info)
             for o in evaluated:
                 e = estimates.get(o["slot"])
@@ -118,10 +131,7 @@ class SceneEvaluator:
         return name, records, len(evaluated)
 
     def _estimate(self, estimator, obs, info):
-        """(valid estimates by slot, reasons by slot, slot -> {latency_s[, network_s, solver_s]}).
-
-        Latency per object: StereoPose's network share plus that object's solve; otherwise the
-        call's wall time over the occupied slots."""
+        """(valid estimates by slot, reasons by slot, slot -> {latency_s[, network_s, solver_s]})."""
         start = time.perf_counter()
         crash = None
         try:
@@ -143,7 +153,7 @@ class SceneEvaluator:
                 errors.setdefault(slot, crash or failures.get(slot, "no estimate"))
         report = {} if crash else (getattr(estimator, "last_report", None) or {})
 
-        def times(slot: int) -> dict:
+        def times(slot: int) -> dict:  # StereoPose: its network share + this object's solve
             if "network_s_per_object" not in report:
                 return {"latency_s": share}
             network, solver = report["network_s_per_object"], report["solver_s"].get(slot, 0.0)
@@ -177,9 +187,8 @@ def evaluate_split(settings: EvalSettings, split: str, objects: int, out: Path, 
 
     store_config = benchmark_config(settings, split)
     store = RecordStore(out / split, store_config)
-    first = settings.estimators[0]
-    counted = sum(1 for r in read_records(store.records_path) if r["estimator"] == first and r["gt"] is not None) \
-        if store.records_path.exists() else 0
+    done = read_records(store.records_path) if store.records_path.exists() else []
+    counted = len({(r["scene"], r["object"]) for r in done if r["gt"] is not None})
     threads = threads or max(1, (os.cpu_count() or 1) // max(workers, 1))
     bar = tqdm(total=objects, initial=min(counted, objects), desc=f"evaluate {split}", unit="object")
     pool = (mp.get_context("spawn").Pool(workers, initializer=_init, initargs=(settings, split, threads))
@@ -253,6 +262,13 @@ def summarize(out: Path, splits: list[str]) -> dict:
     return summary
 
 
+def _json_value(text: str):
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
 def _fmt(v) -> str:
     return "-" if v is None else (f"{v:.1f}" if isinstance(v, float) else str(v))
 
@@ -272,12 +288,18 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--spp", type=int, default=None)
     parser.add_argument("--min-pixels", type=int, default=EvalSettings.min_pixels)
     parser.add_argument("--device", default="auto")
+    parser.add_argument("--points", type=int, default=None, help="StereoPose pixels per view (default: the config's M)")
+    parser.add_argument("--solver", action="append", default=[], metavar="FIELD=VALUE",
+                        help="StereoPose SolverConfig override (JSON value), e.g. match_max_nocs=0.1")
     args = parser.parse_args(argv)
     if args.objects < 1:
         parser.error("--objects must be >= 1")
+    extra: dict = {"n_points": args.points} if args.points else {}
+    if args.solver:
+        extra["solver"] = {k: _json_value(v) for k, _, v in (item.partition("=") for item in args.solver)}
     settings = EvalSettings(tuple(args.estimators), args.checkpoint, args.device, tuple(args.image_size), args.spp,
-                            args.seed, args.min_pixels)
-    names = [build_estimator(n, settings.checkpoint, "cpu").name for n in settings.estimators]  # fail fast
+                            args.seed, args.min_pixels, tuple(sorted(extra.items())))
+    names = [build_estimator(n, settings.checkpoint, "cpu", stereopose=extra).name for n in settings.estimators]
     if len(set(names)) != len(names):
         parser.error(f"--estimators give duplicate estimator names {names}")
     start = time.perf_counter()
