@@ -12,6 +12,10 @@ ENTRY_POINT_GROUP = "transparent_grasp.estimators"
 
 BUILTIN: dict[str, str] = {
     "oracle": "perception.oracle:OracleEstimator",
+    "spd_completed": "perception.baselines.spd_estimator:spd_completed",
+    "spd_raw": "perception.baselines.spd_estimator:spd_raw",
+    "spd_gtdepth": "perception.baselines.spd_estimator:spd_gtdepth",
+    "keypose": "perception.baselines.keypose_estimator:keypose",
     "stereopose": "perception.stereopose.estimator:StereoPoseEstimator",
 }
 """Built-in estimator names and the factories they resolve to (imported lazily)."""

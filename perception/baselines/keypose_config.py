@@ -1,0 +1,119 @@
+"""KeyPose-style stereo keypoint estimator configuration: dataclasses with field docstrings, presets.
+
+    cfg = get_keypose_config("cpu")       # or "paper"
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class KeyPoseModelConfig:
+    """A dilated CNN on the stacked left/right crops (KeyPose's early fusion)."""
+
+    crop_size: int = 128
+    """Side S of both crops (they share rows and scale)."""
+    width: int = 64
+    """Channels of the stride-4 trunk."""
+    dilations: tuple[int, ...] = (1, 2, 4, 8, 16, 1, 2, 4, 8, 16)
+    """One residual block (two 3x3 convs) per entry, with that dilation, at stride 4."""
+    head_channels: int = 64
+    """Channels of the 3x3 conv before the per-keypoint heatmap and disparity outputs."""
+
+
+@dataclass
+class KeyPoseLossConfig:
+    """Per-keypoint (u, v, disparity) regression with symmetric orderings, plus 3D and spread terms."""
+
+    w_uv: float = 1.0
+    """L1 of the soft-argmax (u, v) in crop pixels / S."""
+    w_disparity: float = 2.0
+    """L1 of the crop disparity in crop pixels / S (depth hinges on it)."""
+    w_3d: float = 0.5
+    """L1 (m) of the triangulated keypoints."""
+    w_spread: float = 0.01
+    """Heatmap spread (expected squared distance from its mean, in (pixels / S)^2)."""
+    min_disparity: float = 4.0
+    """Full-image disparities are clamped to at least this (px) in the 3D term."""
+
+
+@dataclass
+class KeyPoseDataConfig:
+    """Normalisation and augmentation."""
+
+    rgb_mean: tuple[float, float, float] = (0.485, 0.456, 0.406)
+    """Per-channel RGB mean (RGB in [0, 1])."""
+    rgb_std: tuple[float, float, float] = (0.229, 0.224, 0.225)
+    """Per-channel RGB std."""
+    jitter: float = 0.2
+    """Brightness/contrast/saturation jitter (shared by both views)."""
+    jitter_noise: float = 0.01
+    """Per-pixel RGB noise std (independent per view)."""
+    shards_in_memory: int = 2
+    """Shards decoded and mixed together by one loader worker."""
+
+
+@dataclass
+class KeyPoseTrainConfig:
+    """Optimisation schedule."""
+
+    batch_size: int = 32
+    """Samples per step."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    lr_milestones: tuple[float, ...] = (0.6, 0.85)
+    """Fractions of the steps at which the learning rate is multiplied by `lr_gamma`."""
+    lr_gamma: float = 0.3
+    """Step-decay factor."""
+    steps: int = 30000
+    """Total optimisation steps (overridden by --steps / --epochs)."""
+    grad_clip: float = 10.0
+    """Max global gradient norm (0 = none)."""
+    log_every: int = 20
+    """Steps between loss-log lines."""
+    checkpoint_every: int = 1000
+    """Steps between checkpoints and loss-curve plots."""
+    val_every: int = 1000
+    """Steps between validation passes when --val-data is given."""
+    val_batches: int = 10
+    """Batches per validation pass."""
+    workers: int = 1
+    """DataLoader worker processes."""
+
+
+@dataclass
+class KeyPoseConfig:
+    """Everything that defines a KeyPose-style model and its training."""
+
+    name: str = "paper"
+    """Preset the config started from."""
+    model: KeyPoseModelConfig = field(default_factory=KeyPoseModelConfig)
+    """Network shape."""
+    loss: KeyPoseLossConfig = field(default_factory=KeyPoseLossConfig)
+    """Loss weights."""
+    data: KeyPoseDataConfig = field(default_factory=KeyPoseDataConfig)
+    """Normalisation and augmentation."""
+    train: KeyPoseTrainConfig = field(default_factory=KeyPoseTrainConfig)
+    """Optimisation schedule."""
+
+
+def paper_keypose_config() -> KeyPoseConfig:
+    """128 px crops, width 64, ten dilated residual blocks, batch 32 (for a GPU)."""
+    return KeyPoseConfig(name="paper")
+
+
+def cpu_keypose_config() -> KeyPoseConfig:
+    """For 2 CPU cores: 96 px crops, width 48, eight dilated blocks, batch 16, 4000 steps (see
+    `python -m perception.baselines.step_time`)."""
+    model = KeyPoseModelConfig(crop_size=96, width=48, dilations=(1, 2, 4, 8, 1, 2, 4, 8), head_channels=48)
+    train = KeyPoseTrainConfig(batch_size=16, steps=4000, checkpoint_every=500, val_every=500)
+    return KeyPoseConfig(name="cpu", model=model, train=train)
+
+
+KEYPOSE_PRESETS = {"paper": paper_keypose_config, "cpu": cpu_keypose_config}
+
+
+def get_keypose_config(name: str) -> KeyPoseConfig:
+    if name not in KEYPOSE_PRESETS:
+        raise ValueError(f"unknown KeyPose config {name!r}; expected one of {', '.join(KEYPOSE_PRESETS)}")
+    return KEYPOSE_PRESETS[name]()

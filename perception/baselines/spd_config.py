@@ -1,0 +1,152 @@
+"""SPD-style RGB-D estimator configuration: dataclasses with a docstring per field, presets.
+
+    cfg = get_spd_config("cpu")       # or "paper" (REFERENCE "SPD": n = N = 1024, 64/1024/512-256)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class SPDModelConfig:
+    """Network shape (REFERENCE "SPD")."""
+
+    crop_size: int = 128
+    """Side S of the RGB crop fed to the backbone (SPD: 192; our crop shards store 128)."""
+    backbone_width: int = 64
+    """ResNet-18 width (stages w, 2w, 4w, 8w)."""
+    backbone_stride: int = 8
+    """ResNet output stride (8, 16, 32); dilated below 32 (PSPNet)."""
+    psp_channels: int = 1024
+    """Channels after the PSP bottleneck."""
+    decoder_channels: tuple[int, ...] = (256, 64)
+    """Decoder stages (x2 upsampling while the stride is above `feature_stride`)."""
+    feature_stride: int = 4
+    """Stride of the per-pixel colour features."""
+    feature_channels: int = 32
+    """Per-pixel colour feature channels (SPD: 32)."""
+    n_points: int = 1024
+    """n: object points sampled from the depth inside the mask."""
+    n_prior_points: int = 1024
+    """N: points of the category prior (farthest-point subsample of the 1024-point mean shape)."""
+    local_dim: int = 64
+    """Point and colour local widths (SPD 64 each, 128 together)."""
+    global_dim: int = 1024
+    """Instance and prior global feature widths (SPD 1024)."""
+    head_hidden: tuple[int, int] = (512, 256)
+    """Hidden widths of the assignment and deformation heads (SPD 512, 256)."""
+    deform_init_std: float = 1e-4
+    """Std of the normal init of the last deformation layer (SPD: near zero)."""
+    point_unit: float = 0.1
+    """Points enter the network as (p - median(p)) / point_unit (metres)."""
+
+
+@dataclass
+class SPDLossConfig:
+    """Loss weights (REFERENCE "SPD")."""
+
+    w_corr: float = 1.0
+    """Correspondence smooth-L1 between predicted and true NOCS of the points."""
+    corr_beta: float = 0.1
+    """Smooth-L1 threshold (NOCS units)."""
+    w_entropy: float = 1e-4
+    """Entropy of the soft assignment."""
+    w_chamfer: float = 5.0
+    """Chamfer (squared distances) between the reconstruction P + D and the model points."""
+    w_deform: float = 0.01
+    """Mean deformation norm."""
+
+
+@dataclass
+class SPDDataConfig:
+    """Sampling and augmentation of training samples from the crop shards' `left_depth`."""
+
+    rgb_mean: tuple[float, float, float] = (0.485, 0.456, 0.406)
+    """Per-channel RGB mean (RGB in [0, 1])."""
+    rgb_std: tuple[float, float, float] = (0.229, 0.224, 0.225)
+    """Per-channel RGB std."""
+    jitter: float = 0.2
+    """Brightness/contrast/saturation jitter range (training)."""
+    jitter_noise: float = 0.01
+    """Per-pixel RGB noise std (training)."""
+    min_points: int = 32
+    """Samples (and, at test time, objects) with fewer valid depth pixels in the mask are skipped."""
+    augment_probability: float = 0.8
+    """Chance that a training sample's depth is corrupted (else it stays exact)."""
+    noise_std: float = 0.004
+    """Largest per-pixel Gaussian depth noise std (m); each sample draws its std in [0, this]."""
+    hole_fraction: float = 0.5
+    """Largest fraction of the mask's depth removed in random elliptical holes."""
+    outlier_fraction: float = 0.3
+    """Largest fraction of the mask's pixels pushed back (the sensor seeing through the glass)."""
+    outlier_shift: tuple[float, float] = (0.01, 0.15)
+    """Range of the push-back (m) of outlier pixels, drawn per blob."""
+    shards_in_memory: int = 2
+    """Shards decoded and mixed together by one loader worker."""
+
+
+@dataclass
+class SPDTrainConfig:
+    """Optimisation schedule."""
+
+    batch_size: int = 32
+    """Samples per step (SPD: 32)."""
+    lr: float = 1e-4
+    """Adam learning rate (SPD: 1e-4)."""
+    lr_milestones: tuple[float, ...] = (0.6, 0.85)
+    """Fractions of the steps at which the learning rate is multiplied by `lr_gamma`."""
+    lr_gamma: float = 0.3
+    """Step-decay factor."""
+    steps: int = 40000
+    """Total optimisation steps (overridden by --steps / --epochs)."""
+    grad_clip: float = 10.0
+    """Max global gradient norm (0 = none)."""
+    log_every: int = 20
+    """Steps between loss-log lines."""
+    checkpoint_every: int = 1000
+    """Steps between checkpoints and loss-curve plots."""
+    val_every: int = 1000
+    """Steps between validation passes when --val-data is given."""
+    val_batches: int = 10
+    """Batches per validation pass."""
+    workers: int = 1
+    """DataLoader worker processes."""
+
+
+@dataclass
+class SPDConfig:
+    """Everything that defines an SPD-style model and its training."""
+
+    name: str = "paper"
+    """Preset the config started from."""
+    model: SPDModelConfig = field(default_factory=SPDModelConfig)
+    """Network shape."""
+    loss: SPDLossConfig = field(default_factory=SPDLossConfig)
+    """Loss weights."""
+    data: SPDDataConfig = field(default_factory=SPDDataConfig)
+    """Sampling and augmentation."""
+    train: SPDTrainConfig = field(default_factory=SPDTrainConfig)
+    """Optimisation schedule."""
+
+
+def paper_spd_config() -> SPDConfig:
+    """SPD's dimensions: n = N = 1024, ResNet-18 (64) + PSP, 64/1024, heads 512-256 (for a GPU)."""
+    return SPDConfig(name="paper")
+
+
+def cpu_spd_config() -> SPDConfig:
+    """For 2 CPU cores: ResNet-18 at width 32, stride 16, PSP 256; n = N = 256; global 512,
+    heads 256-128; batch 16, lr 1e-3, 3000 steps (see `python -m perception.baselines.step_time`)."""
+    model = SPDModelConfig(backbone_width=32, backbone_stride=16, psp_channels=256, decoder_channels=(128, 64),
+                           n_points=256, n_prior_points=256, global_dim=512, head_hidden=(256, 128))
+    train = SPDTrainConfig(batch_size=16, lr=1e-3, steps=3000, checkpoint_every=500, val_every=500)
+    return SPDConfig(name="cpu", model=model, train=train)
+
+
+SPD_PRESETS = {"paper": paper_spd_config, "cpu": cpu_spd_config}
+
+
+def get_spd_config(name: str) -> SPDConfig:
+    if name not in SPD_PRESETS:
+        raise ValueError(f"unknown SPD config {name!r}; expected one of {', '.join(SPD_PRESETS)}")
+    return SPD_PRESETS[name]()

@@ -1,0 +1,152 @@
+"""SPD-style RGB-D category-level estimators on one trained network, differing only in the depth:
+
+- `spd_completed`: DFNet-completed sensor depth (the paper's "TransCG + SPD");
+- `spd_raw`: the raw active-stereo depth;
+- `spd_gtdepth`: the exact depth of the first surface — an upper bound that uses privileged
+  input (`uses_ground_truth = True`): it must be called as `estimate(obs, ground_truth=info)`
+  with `info` from an env made with `ground_truth_maps=True` (it reads `info["maps"]["depth_gt"]`).
+
+Per object: a square crop around the left mask (margin 1.25), the mask pixels with a depth
+reading back-projected to points (n sampled), the network's NOCS for them, RANSAC + Umeyama to a
+similarity transform, extents from the reconstruction P + D times the scale. Too few depth
+points, or RANSAC giving up, is a miss whose reason is in `last_failures[slot]`.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import torch
+
+from assets import CATEGORIES
+from perception.api import Observation, PoseEstimate, PoseEstimator
+from perception.baselines.checkpoint import CHECKPOINT_ROOT, load_checkpoint
+from perception.baselines.cli_common import resolve_device
+from perception.baselines.depth_completion import DFNET_CHECKPOINT, DepthCompleter
+from perception.baselines.shard_stream import collate
+from perception.baselines.spd_config import SPDConfig
+from perception.baselines.spd_data import spd_input
+from perception.baselines.spd_model import SPDNet
+from perception.baselines.umeyama_fit import extents_from_reconstruction, nocs_pose, ransac_similarity
+from perception.crops import crop_image, stereo_boxes
+
+SPD_CHECKPOINT = CHECKPOINT_ROOT / "spd"
+MAKE_SPD = ("python -m perception.datagen --split train --scenes 2000 --out data/stereopose_train --workers 2 && "
+            "python -m perception.baselines.train_spd --config cpu --data data/stereopose_train "
+            "--out assets/checkpoints/spd")
+DEPTH_SOURCES = ("completed", "raw", "gt")
+
+
+def ground_truth_depth(ground_truth: Any, shape: tuple[int, int]) -> np.ndarray:
+    """The exact depth map from the env's `info` (info["maps"]["depth_gt"]) or a {"depth_gt": ...} map."""
+    depth = None
+    if isinstance(ground_truth, Mapping):
+        maps = ground_truth.get("maps")
+        if isinstance(maps, Mapping) and "depth_gt" in maps:
+            depth = maps["depth_gt"]
+        elif "depth_gt" in ground_truth:
+            depth = ground_truth["depth_gt"]
+    if depth is None:
+        raise ValueError("spd_gtdepth needs the env's ground-truth depth: call estimate(obs, ground_truth=info) "
+                         "with info from an env made with ground_truth_maps=True")
+    depth = np.asarray(depth, np.float32)
+    if depth.shape != shape:
+        raise ValueError(f"ground-truth depth is {depth.shape}, the observation {shape}")
+    return depth
+
+
+class SPDEstimator(PoseEstimator):
+    """SPD-style estimator on completed or raw sensor depth; see the module docstring."""
+
+    def __init__(self, depth_source: str = "raw", checkpoint: str | Path = SPD_CHECKPOINT,
+                 dfnet_checkpoint: str | Path = DFNET_CHECKPOINT, device: str = "auto", seed: int = 0,
+                 margin: float = 1.25):
+        if depth_source not in DEPTH_SOURCES:
+            raise ValueError(f"depth_source must be one of {DEPTH_SOURCES}, got {depth_source!r}")
+        if (depth_source == "gt") != self.uses_ground_truth:
+            raise ValueError("use GroundTruthDepthSPD (spd_gtdepth) for ground-truth depth")
+        self.depth_source, self.margin, self.seed = depth_source, float(margin), int(seed)
+        self.name = f"spd_{'gtdepth' if depth_source == 'gt' else depth_source}"
+        self.device = resolve_device(device)
+        self.model, self.config = load_checkpoint(checkpoint, SPDConfig, lambda c: SPDNet(c.model), MAKE_SPD,
+                                                  self.device)
+        self.completer = DepthCompleter(dfnet_checkpoint, device) if depth_source == "completed" else None
+        self.last_failures: dict[int, str] = {}
+
+    def depth_map(self, obs: Observation, ground_truth: Any = None) -> np.ndarray:
+        """(H, W) depth (m, 0 = none) this variant works on."""
+        if self.depth_source == "raw":
+            return obs.depth
+        if self.depth_source == "completed":
+            return self.completer.complete(obs.left_rgb, obs.depth)
+        return ground_truth_depth(ground_truth, obs.depth.shape)
+
+    def estimate(self, obs: Observation, ground_truth: Any = None) -> list[PoseEstimate]:
+        self.last_failures = {}
+        depth = self.depth_map(obs, ground_truth)
+        rng = np.random.default_rng(self.seed)
+        s = self.config.model.crop_size
+        inputs, objects = [], []
+        for slot, category in obs.slots():
+            mask = obs.instance_mask == slot
+            boxes = stereo_boxes(mask, mask, self.margin)
+            if boxes is None:
+                self.last_failures[slot] = "empty mask"
+                continue
+            box = boxes[0]
+            sample = spd_input(crop_image(obs.left_rgb, box, s), crop_image(mask.astype(np.uint8), box, s, True) > 0,
+                               crop_image(depth.astype(np.float32), box, s, True), box.as_array(), obs.K,
+                               self.config, rng)
+            if sample is None:
+                self.last_failures[slot] = (f"too few valid depth points in the mask (< {self.config.data.min_points}, "
+                                            f"{self.depth_source} depth)")
+                continue
+            sample["category"] = np.int64(CATEGORIES.index(category))
+            inputs.append(sample)
+            objects.append((slot, category))
+        if not inputs:
+            return []
+        batch = {k: v.to(self.device) for k, v in collate(inputs).items()}
+        with torch.no_grad():
+            out = self.model.forward_batch(batch)
+        nocs, recon = out["nocs"].cpu().numpy(), out["reconstruction"].cpu().numpy()
+        estimates = []
+        for k, (slot, category) in enumerate(objects):
+            fit = ransac_similarity(nocs[k], inputs[k]["points_camera"], rng)
+            if isinstance(fit, str):
+                self.last_failures[slot] = fit
+                continue
+            R, t, scale = nocs_pose(fit)
+            estimates.append(PoseEstimate(slot, category, R, t, extents_from_reconstruction(recon[k], scale),
+                                          score=fit.inlier_ratio,
+                                          extras={"depth_source": self.depth_source, "inlier_ratio": fit.inlier_ratio,
+                                                  "valid_depth_pixels": int(inputs[k]["valid_pixels"])}))
+        return estimates
+
+
+class GroundTruthDepthSPD(SPDEstimator):
+    """`spd_gtdepth`: the SPD network on the exact depth — labelled privileged (uses_ground_truth).
+
+    Call as `estimate(obs, ground_truth=info)`, `info` from an env with `ground_truth_maps=True`.
+    """
+
+    uses_ground_truth = True
+
+    def __init__(self, **kwargs):
+        super().__init__(depth_source="gt", **kwargs)
+
+
+def spd_completed(**kwargs) -> SPDEstimator:
+    """TransCG + SPD: the SPD network on DFNet-completed depth."""
+    return SPDEstimator(depth_source="completed", **kwargs)
+
+
+def spd_raw(**kwargs) -> SPDEstimator:
+    """The SPD network on the raw active-stereo depth."""
+    return SPDEstimator(depth_source="raw", **kwargs)
+
+
+def spd_gtdepth(**kwargs) -> GroundTruthDepthSPD:
+    """The SPD network on ground-truth depth (privileged upper bound)."""
+    return GroundTruthDepthSPD(**kwargs)
