@@ -14,6 +14,7 @@ coordinates, then `perception.stereopose.solver.solve` per object.
 """
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
@@ -25,11 +26,12 @@ import assets
 from assets.categories import CATEGORIES
 from perception.api import Observation, PoseEstimate, PoseEstimator
 from perception.crops import CropBox, crop_image, stereo_boxes
-from perception.stereopose.checkpoint import CheckpointError, load_model
+from perception.stereopose.checkpoint import TRAIN_FILE, CheckpointError, load_model
 from perception.stereopose.config import StereoPoseConfig
 from perception.stereopose.evaluate_nocs import resolve_device
 from perception.stereopose.model import StereoPoseNet
-from perception.stereopose.preprocess import normalize_rgb, pixels_to_uv, sample_mask_pixels
+from perception.stereopose.preprocess import (nearest_source_index, normalize_rgb, pixels_to_uv, resize_rgb_area,
+                                              sample_mask_pixels)
 from perception.stereopose.solver import solve
 from perception.stereopose.solver_types import PoseSolution, SolverConfig, StereoCorrespondences
 
@@ -61,25 +63,37 @@ def load_network(checkpoint: str | Path, device: torch.device) -> StereoPoseNet:
                               f"Make it with: {MAKE_CHECKPOINT.format(path=checkpoint)}") from err
 
 
+def source_crop_size(checkpoint: Path, default: int) -> int:
+    """The crop side the training shards were stored at (train.json's data spec), else `default`."""
+    try:
+        return int(json.loads((checkpoint / TRAIN_FILE).read_text())["data"]["crop_size"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return default
+
+
 def prepare_object(obs: Observation, slot: int, category: str, config: StereoPoseConfig, margin: float,
-                   n_points: int, seed: int) -> ObjectCrop | str:
+                   n_points: int, seed: int, source_size: int | None = None) -> ObjectCrop | str:
     """Crops and sampled pixels of one slot, or the reason it cannot be estimated.
 
-    The crops are resampled like the training data (`perception.stereopose.datagen`): bilinear
-    RGB and nearest-pixel masks at the model's crop size; pixels come from Generator((seed, slot, view)).
+    Resampled as the training data were (`perception.stereopose.datagen`, `.data`): the box is cut
+    at `source_size` (the stored crop side; default the model's) with bilinear RGB and
+    nearest-pixel masks, then brought to the model's crop size by area (RGB) and nearest source
+    pixel (mask). Pixels come from Generator((seed, slot, view)).
     """
     m, data = config.model, config.data
+    source = source_size or m.crop_size
+    index = nearest_source_index(source, m.crop_size)
     masks = (obs.instance_mask == slot, obs.instance_mask_right == slot)
     boxes = stereo_boxes(masks[0], masks[1], margin=margin)
     if boxes is None:
         return "empty mask: no " + ("left" if not masks[0].any() else "right") + " pixels"
     rgb, pixels = [], []
     for v, (view, image, mask, box) in enumerate(zip(VIEWS, (obs.left_rgb, obs.right_rgb), masks, boxes)):
-        crop_mask = crop_image(mask.astype(np.uint8), box, m.crop_size, nearest=True) > 0
+        crop_mask = (crop_image(mask.astype(np.uint8), box, source, nearest=True) > 0)[np.ix_(index, index)]
         if crop_mask.sum() < data.min_mask_pixels:
             return (f"mask too small: {int(crop_mask.sum())} {view} crop pixels at {m.crop_size} px "
                     f"(need {data.min_mask_pixels})")
-        crop = crop_image(image, box, m.crop_size).astype(np.float32) / 255.0
+        crop = resize_rgb_area(crop_image(image, box, source), m.crop_size).astype(np.float32) / 255.0
         rgb.append(normalize_rgb(crop, data.rgb_mean, data.rgb_std))
         pixels.append(sample_mask_pixels(crop_mask, n_points, np.random.default_rng([seed, slot, v])))
     return ObjectCrop(slot, category, boxes, (rgb[0], rgb[1]), (pixels[0], pixels[1]))
@@ -146,6 +160,7 @@ class StereoPoseEstimator(PoseEstimator):
             base = SolverConfig(**(solver or {}))
         self.solver_config = replace(base, mode=mode, back_in_pnp=use_back)
         self.n_points = int(n_points or self.model.config.model.n_sample_points)
+        self.source_size = source_crop_size(self.checkpoint, self.model.config.model.crop_size)
         self.margin, self.seed, self.max_batch = float(margin), int(seed), max(1, int(max_batch))
         self.name = "stereopose" + ("_umeyama" if mode == "umeyama" else "") + ("" if use_back else "_noback")
         self.last_report: dict = {}
@@ -161,7 +176,8 @@ class StereoPoseEstimator(PoseEstimator):
         failures: dict[int, str] = {}
         crops = []
         for slot, category in obs.slots():
-            crop = prepare_object(obs, slot, category, self.model.config, self.margin, self.n_points, self.seed)
+            crop = prepare_object(obs, slot, category, self.model.config, self.margin, self.n_points, self.seed,
+                                  self.source_size)
             if isinstance(crop, str):
                 failures[slot] = crop
             else:

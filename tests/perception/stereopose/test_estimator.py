@@ -86,9 +86,11 @@ def test_incompatible_checkpoint_is_refused(tiny_checkpoint, tmp_path):
     assert StereoPoseEstimator(no_back, device="cpu", use_back=False).name == "stereopose_noback"
 
 
-def test_crops_and_pixel_mapping_with_exact_nocs():
+@pytest.mark.parametrize("source_size", [None, 96], ids=["direct", "from_96px"])
+def test_crops_and_pixel_mapping_with_exact_nocs(source_size):
     """The estimator's crops, sampling and crop -> image mapping, fed exact NOCS instead of the
-    network at the sampled pixels, let the solver recover the true poses."""
+    network at the sampled pixels, let the solver recover the true poses (also when the crops are
+    cut at another stored size and resized, as for training shards of another crop size)."""
     W, H = 320, 240
     renderer = StereoRenderer(RenderConfig(width=W, height=H, spp=1, max_objects=4), sensor="none")
     spec = three_object_scene(small_rig(W, H), seed=0)
@@ -106,7 +108,8 @@ def test_crops_and_pixel_mapping_with_exact_nocs():
     config = get_config("cpu")
     S = config.model.crop_size
     for k, (slot, name) in enumerate(obs.slots()):
-        crop = prepare_object(obs, slot, name, config, 1.25, config.model.n_sample_points, seed=0)
+        crop = prepare_object(obs, slot, name, config, 1.25, config.model.n_sample_points, 0, source_size)
+        assert crop.rgb[0].shape == (3, S, S) and crop.pixels[0].max() < S
         nocs = {"reconstruction": model_points_nocs(spec.objects[k].asset)[None]}
         for v, (view, T_wc) in enumerate((("left", rig.T_world_left), ("right", rig.T_world_right))):
             truth = truth_at_pixels(renderer.caster, spec.objects, rig.intrinsics.K, T_wc,
