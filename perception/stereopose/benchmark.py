@@ -43,17 +43,18 @@ def random_batch(config: StereoPoseConfig, batch_size: int, generator: torch.Gen
 
 def time_train_step(config: StereoPoseConfig, batch_size: int, repeats: int = 5, warmup: int = 2,
                     device: str = "cpu", seed: int = 0) -> dict:
-    """Mean / min seconds of one optimisation step, plus parameter counts."""
+    """Mean / min wall seconds of one optimisation step, its mean process CPU seconds (all threads;
+    less sensitive than wall time to other jobs on a shared machine), plus parameter counts."""
     torch.manual_seed(seed)
     model = StereoPoseNet(config).to(device).train()
     loss_fn = StereoPoseLoss(config.loss, config.model.crop_size, config.model.back_view)
     optim = torch.optim.Adam(model.parameters(), lr=config.train.lr)
     batch = random_batch(config, batch_size, torch.Generator().manual_seed(seed), device)
-    times = []
+    times, cpu_times = [], []
     for k in range(warmup + repeats):
         if device != "cpu":
             torch.cuda.synchronize()
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         optim.zero_grad(set_to_none=True)
         loss_fn(model.forward_batch(batch), batch)["total"].backward()
         optim.step()
@@ -61,9 +62,11 @@ def time_train_step(config: StereoPoseConfig, batch_size: int, repeats: int = 5,
             torch.cuda.synchronize()
         if k >= warmup:
             times.append(time.perf_counter() - start)
+            cpu_times.append(time.process_time() - cpu_start)
     return {"config": config.name, "batch_size": batch_size, "device": device, "threads": torch.get_num_threads(),
             "parameters": count_parameters(model), "backbone_parameters": count_parameters(model.backbone),
             "step_s_mean": sum(times) / len(times), "step_s_min": min(times),
+            "step_cpu_s_mean": sum(cpu_times) / len(cpu_times),
             "samples_per_s": batch_size / (sum(times) / len(times))}
 
 
