@@ -15,8 +15,8 @@ import numpy as np
 class ActiveStereoConfig:
     """Matcher and camera settings (defaults after SAPIEN's D415 model, REFERENCE.md)."""
 
-    num_disparities: int = 128
-    """Disparity search range (multiple of 16)."""
+    num_disparities: int | None = None
+    """Disparity search range (multiple of 16); None = 128 at 640 px width, scaled with the width."""
     block_size: int = 7
     p1: int = 8 * 7 * 7
     """SGBM smoothness penalty for disparity changes of 1."""
@@ -51,12 +51,21 @@ def ir_to_uint8(ir_linear: np.ndarray, gain: float, rng: np.random.Generator,
     return np.clip(np.round(grey), 0, 255).astype(np.uint8)
 
 
+def disparity_range(config: ActiveStereoConfig, width: int) -> int:
+    """The matcher's disparity range for images `width` pixels wide (a multiple of 16)."""
+    wanted = config.num_disparities or 16 * max(1, round(128 * width / 640 / 16))
+    largest = 16 * ((width - config.block_size // 2 - 1) // 16)
+    if largest < 16:
+        raise ValueError(f"IR images {width} px wide are too narrow for stereo matching")
+    return int(min(wanted, largest))
+
+
 def sgbm_disparity(ir_left: np.ndarray, ir_right: np.ndarray, config: ActiveStereoConfig) -> np.ndarray:
     """(H, W) float32 disparity in pixels of the left image; <= 0 where invalid."""
     if ir_left.shape != ir_right.shape or ir_left.ndim != 2:
         raise ValueError(f"IR images must be equal (H, W) arrays, got {ir_left.shape} and {ir_right.shape}")
     matcher = cv2.StereoSGBM_create(
-        minDisparity=0, numDisparities=config.num_disparities, blockSize=config.block_size,
+        minDisparity=0, numDisparities=disparity_range(config, ir_left.shape[1]), blockSize=config.block_size,
         P1=config.p1, P2=config.p2, disp12MaxDiff=config.disp12_max_diff, uniquenessRatio=config.uniqueness,
         speckleWindowSize=config.speckle_window, speckleRange=config.speckle_range, mode=cv2.STEREO_SGBM_MODE_SGBM)
     disparity = matcher.compute(ir_left, ir_right).astype(np.float32) / 16.0
