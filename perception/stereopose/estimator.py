@@ -197,8 +197,12 @@ class StereoPoseEstimator(PoseEstimator):
             if not isinstance(result, PoseSolution):
                 failures[crop.slot] = result.reason
                 continue
+            data = correspondences(crop, nocs, b, obs, self.model.config.model.crop_size, True)
             extras = {"scale": result.scale, "inlier_ratio": result.score, "solver": result.info,
-                      "network_s": share, "solver_s": solver_s[crop.slot], "latency_s": share + solver_s[crop.slot]}
+                      "network_s": share, "solver_s": solver_s[crop.slot], "latency_s": share + solver_s[crop.slot],
+                      # the left view's sampled pixels and predicted NOCS, for qualitative sheets
+                      "nocs_uv": data.left_uv, "nocs_front": data.left_front,
+                      "nocs_back": data.left_back if data.left_back is not None else data.left_front}
             estimates.append(PoseEstimate(crop.slot, crop.category, result.R, result.t, result.extents,
                                           result.score, extras))
         self.last_report = {"failures": failures, "objects": len(obs.slots()), "network_s": network_s,
