@@ -5,7 +5,7 @@
                                  # -> (B, 1, H, W) completed depth (m)
 
 The raw depth enters clipped to [depth_min, depth_max] and normalised to [0, 1], missing
-readings as 0 (below every valid value), and is re-injected at every scale of the encoder and
+readings as 0 (the near end of the range, as TransCG's clipped zeros), and is re-injected at every scale of the encoder and
 the decoder (nearest-pixel downsampling, so holes and edges are never averaged) and into the
 full-resolution head, which also sees the RGB. Any H, W works: the input is padded (edge
 replication for RGB, "missing" for depth) to a multiple of stem_stride * 2^(scales - 1) and the

@@ -58,6 +58,12 @@ class DepthDataConfig:
     """Std of per-pixel Gaussian RGB noise for training."""
     flip: bool = True
     """Random horizontal flips for training (intrinsics mirrored to match)."""
+    train_crop: tuple[int, int] = (0, 0)
+    """(W, H) random training crops of the frames (intrinsics shifted to match), centred on a
+    random object pixel with probability `object_crop_probability`; (0, 0) = whole frames.
+    The network is fully convolutional, so it still completes whole frames at test time."""
+    object_crop_probability: float = 0.7
+    """Chance that a training crop is centred on an object pixel (else anywhere)."""
     shards_in_memory: int = 2
     """Shards decoded and mixed together by one loader worker."""
 
@@ -112,10 +118,11 @@ def paper_dfnet_config() -> DFNetConfig:
 
 
 def cpu_dfnet_config() -> DFNetConfig:
-    """For 2 CPU cores: the same dense blocks behind a stride-2 stem (features at 160 x 120, a
-    full-resolution head), batch 4, 1000 steps (see `python -m perception.baselines.step_time`)."""
-    return DFNetConfig(name="cpu", model=DFNetModelConfig(stem_stride=2),
-                       train=DFNetTrainConfig(batch_size=4, steps=1000, checkpoint_every=250, val_every=250,
+    """For 2 CPU cores: the same dense blocks (about 1 M parameters) behind a stride-2 stem
+    (features at half resolution, a full-resolution head), trained on 160 x 128 crops of the
+    320 x 240 frames, batch 8, 2000 steps (see `python -m perception.baselines.step_time`)."""
+    return DFNetConfig(name="cpu", model=DFNetModelConfig(stem_stride=2), data=DepthDataConfig(train_crop=(160, 128)),
+                       train=DFNetTrainConfig(batch_size=8, steps=2000, checkpoint_every=250, val_every=250,
                                               log_every=10))
 
 

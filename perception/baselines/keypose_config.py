@@ -103,9 +103,9 @@ def paper_keypose_config() -> KeyPoseConfig:
 
 
 def cpu_keypose_config() -> KeyPoseConfig:
-    """For 2 CPU cores: 96 px crops, width 48, eight dilated blocks, batch 16, 4000 steps (see
+    """For 2 CPU cores: 128 px crops, width 48, eight dilated blocks, batch 16, 4000 steps (see
     `python -m perception.baselines.step_time`)."""
-    model = KeyPoseModelConfig(crop_size=96, width=48, dilations=(1, 2, 4, 8, 1, 2, 4, 8), head_channels=48)
+    model = KeyPoseModelConfig(crop_size=128, width=48, dilations=(1, 2, 4, 8, 1, 2, 4, 8), head_channels=48)
     train = KeyPoseTrainConfig(batch_size=16, steps=4000, checkpoint_every=500, val_every=500)
     return KeyPoseConfig(name="cpu", model=model, train=train)
 

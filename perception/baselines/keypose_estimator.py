@@ -96,6 +96,9 @@ class KeyPoseEstimator(PoseEstimator):
                 continue
             P = points[k, :count].numpy()
             R, t, scale, rms = fit_keypoints(self.canonical[c, :count], P)
+            if not np.isfinite(scale) or scale <= 0:
+                self.last_failures[slot] = f"keypoint fit gave a non-positive scale ({scale:.3g})"
+                continue
             estimates.append(PoseEstimate(slot, name, R, t, self.mean_extents[c] * scale, score=1.0 / (1.0 + 100 * rms),
                                           extras={"keypoints_camera": P, "fit_rms_m": rms, "scale": scale}))
         return estimates

@@ -135,10 +135,12 @@ def paper_spd_config() -> SPDConfig:
 
 
 def cpu_spd_config() -> SPDConfig:
-    """For 2 CPU cores: ResNet-18 at width 32, stride 16, PSP 256; n = N = 256; global 512,
-    heads 256-128; batch 16, lr 1e-3, 3000 steps (see `python -m perception.baselines.step_time`)."""
-    model = SPDModelConfig(backbone_width=32, backbone_stride=16, psp_channels=256, decoder_channels=(128, 64),
-                           n_points=256, n_prior_points=256, global_dim=512, head_hidden=(256, 128))
+    """For 2 CPU cores: 128 px crops, ResNet-18 at width 32, stride 16, PSP 256; n = N = 256;
+    global 512, heads 256-128; batch 16, lr 1e-3, 3000 steps (see
+    `python -m perception.baselines.step_time`)."""
+    model = SPDModelConfig(crop_size=128, backbone_width=32, backbone_stride=16, psp_channels=256,
+                           decoder_channels=(128, 64), n_points=256, n_prior_points=256, global_dim=512,
+                           head_hidden=(256, 128))
     train = SPDTrainConfig(batch_size=16, lr=1e-3, steps=3000, checkpoint_every=500, val_every=500)
     return SPDConfig(name="cpu", model=model, train=train)
 
