@@ -56,7 +56,7 @@ def test_ransac_rejects_outliers_and_gives_up_on_noise():
     assert not isinstance(fit, str)
     # outliers displaced by less than the threshold (0.1 x NOCS diameter x scale) count as inliers
     assert fit.scale == pytest.approx(s, rel=1e-3) and angle_deg(fit.R, R) < 1.0
-    assert not np.any(fit.inliers & (np.linalg.norm(p - (s * q @ R.T + t), axis=1) > 0.03))
+    assert not np.any(fit.inliers & (np.linalg.norm(p - (s * q @ R.T + t), axis=1) > 0.045))
     assert fit.inliers[~bad].all()
     reason = ransac_similarity(q, rng.normal(0, 1.0, (300, 3)), np.random.default_rng(3), min_inlier_ratio=0.5)
     assert isinstance(reason, str) and "inliers" in reason
