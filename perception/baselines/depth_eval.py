@@ -16,7 +16,7 @@ import json
 import time
 from pathlib import Path
 
-import numpy as np
+import torch
 from tqdm import tqdm
 
 from assets import CATEGORIES
@@ -90,8 +90,11 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--out", type=Path, default=None, help="JSON file to write")
     p.add_argument("--max-frames", type=int, default=None)
     p.add_argument("--device", default="auto")
+    p.add_argument("--threads", type=int, default=None, help="torch CPU threads (1 is fastest on a busy machine)")
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
     result = evaluate_depth(args.data, DepthCompleter(args.checkpoint, args.device), args.max_frames,
                             not args.no_progress)
     print(format_table(result))

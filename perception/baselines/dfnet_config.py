@@ -3,9 +3,10 @@
     cfg = get_dfnet_config("cpu")                 # or "paper"
     cfg = apply_overrides(cfg, ["train.lr=3e-4"])  # perception.baselines.config_io
 
-Depth clip range: our camera is 0.45–0.75 m from the table centre at 30–65° elevation, so the
-glassware lies 0.3–1.1 m away (TransCG's [0.3, 1.0] m would cut the far objects); table and
-backdrop pixels beyond 1.3 m are clipped to it in input and target alike.
+Depth clip range [0.25, 1.3] m: our camera is 0.45–0.75 m from the table centre at 30–65°
+elevation, and the glassware of 40 sampled scenes lay 0.28–0.88 m away (TransCG's [0.3, 1.0] m
+would cut the nearest objects); the range keeps some table behind them, and farther table and
+backdrop pixels are clipped to 1.3 m in input and target alike.
 """
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ class DFNetModelConfig:
     stem_stride: int = 1
     """1: the first dense block runs at the input resolution (TransCG); 2: a strided stem halves
     it and a light full-resolution head (upsampled features + RGB + depth) restores it (CPU)."""
-    depth_min: float = 0.3
+    depth_min: float = 0.25
     """Lower end of the depth clip range (m); see the module docstring."""
     depth_max: float = 1.3
     """Upper end of the depth clip range (m)."""

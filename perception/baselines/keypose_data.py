@@ -21,7 +21,7 @@ from perception.baselines.keypose_config import KeyPoseConfig
 from perception.baselines.shard_stream import ShardStream
 from perception.baselines.stereo_keypoints import project_to_crops
 from perception.stereopose.preprocess import colour_jitter, normalize_rgb, resize_rgb_area
-from perception.stereopose.shards import Manifest
+from perception.stereopose.shards import Manifest, read_manifest
 
 
 def stereo_input(left: np.ndarray, right: np.ndarray, config: KeyPoseConfig, rng: np.random.Generator | None = None,
@@ -58,8 +58,6 @@ def keypose_stream(root: str | Path, config: KeyPoseConfig, seed: int = 0, augme
                    shuffle: bool = True, repeat: bool = False, start_epoch: int = 0,
                    max_samples: int | None = None) -> tuple[ShardStream, Manifest]:
     """(ShardStream of KeyPose samples, manifest) of a crop-shard directory."""
-    from perception.stereopose.shards import read_manifest
-
     split = read_manifest(root).split
     prepare = partial(prepare_keypose_sample, config=config, split=split, augment=augment)
     return crop_stream(root, prepare, False, seed, shuffle, repeat, start_epoch, config.data.shards_in_memory,
