@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 import torch
 
-from perception.baselines.checkpoint import CHECKPOINT_ROOT, load_checkpoint
+from perception.baselines.checkpoint import CHECKPOINT_ROOT, load_checkpoint, read_train_info
 from perception.baselines.depth_frames import downsample_nearest
 from perception.baselines.dfnet import DFNet
 from perception.baselines.dfnet_config import DFNetConfig
@@ -46,8 +46,9 @@ class DepthCompleter:
         self.model, self.config = load_checkpoint(checkpoint, DFNetConfig, lambda c: DFNet(c.model), MAKE_DFNET,
                                                   self.device)
         self.checkpoint = Path(checkpoint)
-        self.network_size = network_size or (320, 240)
-        """(W, H) the network was trained at (the stored frame size)."""
+        data = read_train_info(checkpoint).get("data") or {}
+        self.network_size = network_size or (int(data.get("width", 320)), int(data.get("height", 240)))
+        """(W, H) the network was trained at: the training frames' size from train.json (320 x 240)."""
 
     @torch.no_grad()
     def complete_small(self, rgb: np.ndarray, raw: np.ndarray) -> np.ndarray:
