@@ -9,7 +9,7 @@ import dataclasses
 import json
 from typing import TypeVar
 
-from perception.stereopose.config import _from_dict
+from perception.stereopose.config import from_dict
 
 T = TypeVar("T")
 
@@ -21,7 +21,7 @@ def config_to_json(config) -> str:
 
 def config_from_dict(cls: type[T], data: dict) -> T:
     """Inverse of `dataclasses.asdict` for `cls`; unknown keys or wrong types raise ValueError."""
-    return _from_dict(cls, data, "config")
+    return from_dict(cls, data, "config")
 
 
 def config_from_json(cls: type[T], text: str) -> T:

@@ -21,7 +21,7 @@ from tqdm import tqdm
 from perception.baselines.checkpoint import (CheckpointError, load_resume_state, save_checkpoint,
                                              save_resume_state)
 from perception.baselines.config_io import config_to_json
-from perception.baselines.loss_curve import plot_terms
+from perception.stereopose.train_log import plot_loss_curve
 from perception.stereopose.train_log import RunningMeans, append_log, truncate_log
 
 LOG_FILE, CURVE_FILE = "loss_log.jsonl", "loss_curve.png"
@@ -116,7 +116,7 @@ def run_training(spec: LoopSpec) -> dict:
                                 "torch_rng": torch.get_rng_state(), "step": step, "samples_seen": seen,
                                 "elapsed_s": elapsed})
         if (out / LOG_FILE).exists():
-            plot_terms(out / LOG_FILE, out / CURVE_FILE, spec.curve_terms, spec.title)
+            plot_loss_curve(out / LOG_FILE, out / CURVE_FILE, spec.title, spec.curve_terms)
         return record
 
     bar = tqdm(total=spec.steps, initial=step, disable=not spec.progress, dynamic_ncols=True, desc="train")

@@ -165,14 +165,14 @@ class StereoPoseConfig:
     @classmethod
     def from_dict(cls, data: dict) -> "StereoPoseConfig":
         """Inverse of `to_dict`; unknown keys raise ValueError, missing keys take defaults."""
-        return _from_dict(cls, data, "config")
+        return from_dict(cls, data, "config")
 
     @classmethod
     def from_json(cls, text: str) -> "StereoPoseConfig":
         return cls.from_dict(json.loads(text))
 
 
-def _from_dict(cls, data: dict, where: str):
+def from_dict(cls, data: dict, where: str = "config"):
     if not isinstance(data, dict):
         raise ValueError(f"{where}: expected an object, got {type(data).__name__}")
     hints = typing.get_type_hints(cls)
@@ -184,7 +184,7 @@ def _from_dict(cls, data: dict, where: str):
     for name, value in data.items():
         kind = hints[name]
         if dataclasses.is_dataclass(kind):
-            values[name] = _from_dict(kind, value, f"{where}.{name}")
+            values[name] = from_dict(kind, value, f"{where}.{name}")
         else:
             values[name] = _coerce(kind, value, f"{where}.{name}")
     return cls(**values)

@@ -54,10 +54,11 @@ def truncate_log(path: str | Path, max_step: int) -> None:
     Path(path).write_text("".join(json.dumps(r) + "\n" for r in records))
 
 
-def plot_loss_curve(log_path: str | Path, png_path: str | Path, title: str = "StereoPose training") -> None:
-    """Plot each loss term (train solid, val dashed) against the step, log-scale, to a PNG."""
+def plot_loss_curve(log_path: str | Path, png_path: str | Path, title: str = "StereoPose training",
+                    terms: tuple[str, ...] = CURVE_TERMS) -> None:
+    """Plot each loss term present in the log (train solid, val dashed) against the step, to a PNG."""
     records = read_log(log_path)
-    terms = [t for t in CURVE_TERMS if any(t in r for r in records)]
+    terms = [t for t in terms if any(t in r for r in records)]
     cols = min(3, max(len(terms), 1))
     rows = max(1, -(-len(terms) // cols))
     fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.8 * rows), squeeze=False)
