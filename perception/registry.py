@@ -17,6 +17,8 @@ BUILTIN: dict[str, str] = {
     "spd_gtdepth": "perception.baselines.spd_estimator:spd_gtdepth",
     "keypose": "perception.baselines.keypose_estimator:keypose",
     "stereopose": "perception.stereopose.estimator:StereoPoseEstimator",
+    "stereopose_umeyama": "perception.stereopose.estimator:stereopose_umeyama",
+    "stereopose_noback": "perception.stereopose.estimator:stereopose_noback",
 }
 """Built-in estimator names and the factories they resolve to (imported lazily)."""
 

@@ -209,3 +209,13 @@ class StereoPoseEstimator(PoseEstimator):
                             "network_s_per_object": share, "solver_s": solver_s,
                             "total_s": time.perf_counter() - start}
         return estimates
+
+
+def stereopose_umeyama(**kwargs) -> StereoPoseEstimator:
+    """The conventional alternative: 3D-3D similarity fit on the triangulated matches."""
+    return StereoPoseEstimator(mode="umeyama", **kwargs)
+
+
+def stereopose_noback(**kwargs) -> StereoPoseEstimator:
+    """The decoupled solver without back-view correspondences in PnP."""
+    return StereoPoseEstimator(use_back=False, **kwargs)
