@@ -1,6 +1,6 @@
 """Render one random scene and write every image to a folder, with a contact sheet.
 
-    python -m envs.demo --out out/demo [--seed 0] [--split test] [--width 640 --height 480 --spp 32]
+    python -m envs.demo --out out/demo [--seed 0] [--split test] [--width 640 --height 480 --spp 16]
 
 Writes left/right RGB, the IR pair, sensor and ground-truth depth, both views' instance masks,
 front/back NOCS maps of both views (PNG, plus the raw arrays in `maps.npz`), and
@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--width", type=int, default=640)
     parser.add_argument("--height", type=int, default=480)
     parser.add_argument("--fx", type=float, default=None, help="focal length in px (default: 600 at 640 px)")
-    parser.add_argument("--spp", type=int, default=32)
+    parser.add_argument("--spp", type=int, default=RenderConfig.spp)
     parser.add_argument("--backend", default=None, help="auto, cuda, llvm or scalar")
     args = parser.parse_args(argv)
 

@@ -29,8 +29,8 @@ class RenderConfig:
 
     width: int = 640
     height: int = 480
-    spp: int = 32
-    """Samples per pixel for the RGB views."""
+    spp: int = 16
+    """Samples per pixel for the RGB views (16: ~1.2 s per 640x480 view on 2 cores, llvm)."""
     ir_spp: int = 8
     """Samples per pixel for the IR views."""
     max_depth: int = 16
