@@ -84,6 +84,20 @@ def window_of(box, width: int, height: int) -> tuple[int, int, int, int] | None:
     return (x0, y0, x1 - x0, y1 - y0) if x1 > x0 and y1 > y0 else None
 
 
+def merge_windows(windows: list[tuple[int, int, int, int]], overlap: float = 0.6) -> list[tuple[int, int, int, int]]:
+    """The windows, or their bounding window when they fill at least `overlap` of it (one render
+    of a larger window costs less than several overlapping ones)."""
+    if len(windows) < 2:
+        return windows
+    x0 = min(w[0] for w in windows)
+    y0 = min(w[1] for w in windows)
+    x1 = max(w[0] + w[2] for w in windows)
+    y1 = max(w[1] + w[3] for w in windows)
+    if sum(w[2] * w[3] for w in windows) >= overlap * (x1 - x0) * (y1 - y0):
+        return [(x0, y0, x1 - x0, y1 - y0)]
+    return windows
+
+
 def object_samples(renderer, spec, scene_index: int, config: DatagenConfig, rng: np.random.Generator) -> list[dict]:
     """Samples of every sufficiently visible object of `spec` (loaded into `renderer`).
 
@@ -109,12 +123,10 @@ def object_samples(renderer, spec, scene_index: int, config: DatagenConfig, rng:
     scene.set_lighting("rgb")
     canvases = {side: np.zeros((config.height, config.width, 3), np.float32) for side in ("left", "right")}
     seed = int(spec.seed) % (2**31)
-    for n, (k, boxes) in enumerate(chosen):
-        for side, box, T_wc in (("left", boxes[0], rig.T_world_left), ("right", boxes[1], rig.T_world_right)):
-            window = window_of(box, config.width, config.height)
-            if window is not None:
-                x0, y0, w, h = window
-                canvases[side][y0:y0 + h, x0:x0 + w] = scene.render(T_wc, config.spp, seed + 2 * n + (side == "right"), window)
+    for v, (side, T_wc) in enumerate((("left", rig.T_world_left), ("right", rig.T_world_right))):
+        windows = [w for w in (window_of(boxes[v], config.width, config.height) for _, boxes in chosen) if w]
+        for n, (x0, y0, w, h) in enumerate(merge_windows(windows)):
+            canvases[side][y0:y0 + h, x0:x0 + w] = scene.render(T_wc, config.spp, seed + 2 * n + v, (x0, y0, w, h))
     lit = canvases["left"][canvases["left"].any(-1)]
     gain = exposure_gain(lit) if len(lit) else 1.0
     images = {side: linear_to_srgb8(c * gain) for side, c in canvases.items()}

@@ -79,3 +79,13 @@ def test_rerun_resumes_and_regeneration_is_identical(data, tmp_path):
         with np.load(data / name) as a, np.load(tmp_path / name) as b:
             for key in a.files:
                 np.testing.assert_array_equal(a[key], b[key])
+
+
+def test_merge_windows_takes_the_bounding_window_only_when_it_saves_work():
+    from perception.stereopose.datagen import merge_windows
+
+    overlapping = [(10, 10, 50, 50), (20, 15, 50, 50)]
+    assert merge_windows(overlapping) == [(10, 10, 60, 55)]
+    apart = [(0, 0, 20, 20), (200, 150, 20, 20)]
+    assert merge_windows(apart) == apart
+    assert merge_windows([(1, 2, 3, 4)]) == [(1, 2, 3, 4)]
