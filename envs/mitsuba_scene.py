@@ -170,7 +170,7 @@ class MitsubaScene:
 
     # -- per-scene parameters -----------------------------------------------------------
     def _set_mesh(self, k: int, vertices_faces: tuple[np.ndarray, np.ndarray] | None) -> None:
-        mi, p = self.mi, self.params
+        p = self.params
         if vertices_faces is None:
             v = np.array([[0, 0, HIDDEN_Z], [1e-4, 0, HIDDEN_Z], [0, 1e-4, HIDDEN_Z]], np.float64)
             f = np.array([[0, 1, 2]], np.int64)

@@ -46,7 +46,8 @@ def empty_shard(crop_size: int) -> dict[str, np.ndarray]:
     """Zero-sample arrays of every field (a shard whose scenes yielded no object)."""
     dims = {"n": 0, "S": crop_size}
     fields = dict(SHARD_FIELDS, left_depth=(("n", "S", "S"), "float32"))
-    return {k: np.zeros([dims[d] if d in dims else int(d) for d in shape], dtype) for k, (shape, dtype) in fields.items()}
+    return {k: np.zeros([dims[d] if d in dims else int(d) for d in shape], dtype)
+            for k, (shape, dtype) in fields.items()}
 
 
 def write_shard(path: Path, samples: list[dict], crop_size: int) -> int:
@@ -90,8 +91,9 @@ def generate(config: DatagenConfig, scenes: int, out: Path, workers: int = 1, ba
     threads = max(1, (os.cpu_count() or 1) // max(workers, 1))
     bar = tqdm(total=len(todo), desc=f"datagen {config.split}", unit="scene")
     start = time.perf_counter()
-    ctx = mp.get_context("spawn")
-    with ctx.Pool(workers, initializer=_init, initargs=(config, backend, threads)) if workers > 1 else _Inline(config, backend, threads) as pool:
+    pool = (mp.get_context("spawn").Pool(workers, initializer=_init, initargs=(config, backend, threads))
+            if workers > 1 else _Inline(config, backend, threads))
+    with pool:
         for index, samples in pool.imap(_scene, todo):
             k = index // per
             pending.setdefault(k, []).extend(samples)
@@ -99,8 +101,8 @@ def generate(config: DatagenConfig, scenes: int, out: Path, workers: int = 1, ba
             bar.update(1)
             bar.set_postfix(samples=sum(counts.values()) + sum(len(v) for v in pending.values()))
             if done_scenes[k] == min((k + 1) * per, scenes) - k * per:
-                counts[k] = write_shard(out / shard_name(k), sorted(pending.pop(k), key=lambda s: (int(s["scene"]), int(s["slot"]))),
-                                        config.crop_size)
+                ordered = sorted(pending.pop(k), key=lambda s: (int(s["scene"]), int(s["slot"])))
+                counts[k] = write_shard(out / shard_name(k), ordered, config.crop_size)
                 write_manifest(out, config, scenes, counts)
     bar.close()
     manifest = write_manifest(out, config, scenes, counts)
