@@ -23,7 +23,7 @@ def grasp_bar_chart(records: list[dict], path: Path) -> Path | None:
     estimators = list(dict.fromkeys(r["estimator"] for r in trials))
     categories = [c for c in CATEGORIES if any(r["category"] == c for r in trials)]
     width = 0.8 / len(estimators)
-    fig, ax = plt.subplots(figsize=(1.6 + 1.8 * len(categories), 3.6))
+    fig, ax = plt.subplots(figsize=(2.0 + 2.0 * len(categories), 4.0))
     for k, est in enumerate(estimators):
         rates, low, high = [], [], []
         for c in categories:
@@ -40,7 +40,7 @@ def grasp_bar_chart(records: list[dict], path: Path) -> Path | None:
     ax.set_ylabel("grasp success (%)")
     ax.set_ylim(0, 105)
     ax.set_title("Grasp success per estimator (95 % Wilson intervals)")
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=8, ncol=min(4, len(estimators)), loc="upper center", bbox_to_anchor=(0.5, -0.1), frameon=False)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
