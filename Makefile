@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.install-stamp
 LLVM   := $(VENV)/.llvm-stamp
 JOBS   ?= 2
 
-.PHONY: install test test-all demo clean
+.PHONY: install test test-all demo bench clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +30,12 @@ test-all: install
 
 demo: install
 	$(PY) -m envs.demo --out out/demo
+
+# The main job: every shipped estimator on the same test scenes, pose and grasp tables.
+BENCH_SCENES ?= 16
+bench: install
+	$(PY) -m eval.benchmark --estimators stereopose spd_completed keypose oracle \
+		--split test --scenes $(BENCH_SCENES) --out out/bench
 
 
 clean:

@@ -3,6 +3,7 @@ under the entry-point group `transparent_grasp.estimators`."""
 from __future__ import annotations
 
 import importlib
+import re
 from importlib.metadata import entry_points
 from typing import Callable
 
@@ -21,6 +22,9 @@ BUILTIN: dict[str, str] = {
     "stereopose_noback": "perception.stereopose.estimator:stereopose_noback",
 }
 """Built-in estimator names and the factories they resolve to (imported lazily)."""
+
+NOISY_ORACLE = re.compile(r"oracle_([0-9.]+)mm_([0-9.]+)deg")
+"""`oracle_<mm>mm_<deg>deg`: the oracle with translation / rotation noise of exactly that size."""
 
 
 def _load(target: str) -> Callable[..., PoseEstimator]:
@@ -43,11 +47,18 @@ def _plugins() -> dict[str, object]:
 
 def list_estimators() -> list[str]:
     """Names accepted by `make_estimator`: built-ins first, then installed plug-ins."""
-    return list(BUILTIN) + sorted(n for n in _plugins() if n not in BUILTIN)
+    return list(BUILTIN) + ["oracle_<mm>mm_<deg>deg"] + sorted(n for n in _plugins() if n not in BUILTIN)
 
 
 def make_estimator(spec: str, **kwargs) -> PoseEstimator:
-    """Create an estimator from a built-in name, a plug-in name or a "module:factory" string."""
+    """Create an estimator from a built-in name, `oracle_<mm>mm_<deg>deg`, a plug-in name or a
+    "module:factory" string."""
+    noisy = NOISY_ORACLE.fullmatch(spec)
+    if noisy:
+        from perception.oracle import OracleEstimator
+
+        return OracleEstimator(translation_noise_m=float(noisy[1]) / 1000, rotation_noise_deg=float(noisy[2]),
+                               **kwargs)
     if spec in BUILTIN:
         factory = _load(BUILTIN[spec])
     elif ":" in spec:

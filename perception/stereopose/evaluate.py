@@ -70,10 +70,8 @@ def build_estimator(name: str, checkpoint: str | None = None, device: str = "aut
     if variant:
         return StereoPoseEstimator(checkpoint, device=device, mode="umeyama" if variant[1] else "decoupled",
                                    use_back=not variant[2], **(stereopose or {}))
-    noisy = re.fullmatch(r"oracle_([0-9.]+)mm_([0-9.]+)deg", name)
-    if noisy:
-        return make_estimator("oracle", translation_noise_m=float(noisy[1]) / 1000, rotation_noise_deg=float(noisy[2]),
-                              seed=seed)
+    if name.startswith("oracle_"):
+        return make_estimator(name, seed=seed)
     return make_estimator(name)
 
 

@@ -44,6 +44,8 @@ def test_registry_resolves_names_and_factory_strings_and_rejects_unknown_ones():
     assert isinstance(make_estimator("oracle"), OracleEstimator)
     noisy = make_estimator("perception.oracle:OracleEstimator", rotation_noise_deg=5)
     assert noisy.name == "oracle_0mm_5deg"
+    by_name = make_estimator("oracle_5mm_2.5deg", seed=1)
+    assert (by_name.translation_noise_m, by_name.rotation_noise_deg, by_name.name) == (0.005, 2.5, "oracle_5mm_2.5deg")
     with pytest.raises(ValueError, match="unknown estimator 'nope'"):
         make_estimator("nope")
     with pytest.raises(ValueError, match="has no attribute"):
