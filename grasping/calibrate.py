@@ -25,7 +25,7 @@ from tqdm import tqdm
 from assets import CATEGORIES
 from envs.physics import PhysicsWorld
 from grasping.execution import GraspExecutor
-from grasping.stats import wilson_interval
+from eval.stats import wilson_interval
 from grasping.trials import NoiseLevel, TrialSceneConfig, ground_truth, parse_noise, run_trial, sample_assets, sample_camera
 
 MAX_SCENE_DRAWS = 5

@@ -1,10 +1,9 @@
-"""Calibration pieces: noise parsing, Wilson intervals, summaries; a one-trial smoke run (slow)."""
+"""Calibration pieces: noise parsing, summaries; a one-trial smoke run (slow)."""
 import json
 
 import pytest
 
 from grasping.calibrate import main, summarise
-from grasping.stats import wilson_interval
 from grasping.trials import NoiseLevel, parse_noise
 
 
@@ -15,15 +14,6 @@ def test_noise_levels_parse_with_units():
     assert parse_noise("0.02m/20deg").label == "20mm/20deg"
     with pytest.raises(ValueError, match="must look like"):
         parse_noise("5deg")
-
-
-def test_wilson_interval_matches_known_values():
-    low, high = wilson_interval(95, 100)
-    assert low == pytest.approx(0.8882, abs=1e-3) and high == pytest.approx(0.9785, abs=1e-3)
-    assert wilson_interval(0, 0) == (0.0, 1.0)
-    assert wilson_interval(10, 10)[1] == pytest.approx(1.0)
-    with pytest.raises(ValueError):
-        wilson_interval(5, 3)
 
 
 def test_summary_counts_successes_and_reasons():
