@@ -20,7 +20,7 @@ from perception.baselines.checkpoint import CHECKPOINT_ROOT, load_checkpoint, re
 from perception.baselines.depth_frames import downsample_nearest
 from perception.baselines.dfnet import DFNet
 from perception.baselines.dfnet_config import DFNetConfig
-from perception.baselines.cli_common import resolve_device
+from perception.train_cli import resolve_device
 from perception.stereopose.preprocess import normalize_rgb
 
 DFNET_CHECKPOINT = CHECKPOINT_ROOT / "dfnet"

@@ -18,7 +18,7 @@ import torch
 from assets import CATEGORIES
 from perception.api import Observation, PoseEstimate, PoseEstimator
 from perception.baselines.checkpoint import CHECKPOINT_ROOT, CheckpointError, load_checkpoint
-from perception.baselines.cli_common import resolve_device
+from perception.train_cli import resolve_device
 from perception.baselines.keypoints import keypoint_counts
 from perception.baselines.keypose_config import KeyPoseConfig
 from perception.baselines.keypose_data import stereo_input

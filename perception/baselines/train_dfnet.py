@@ -13,7 +13,7 @@ import argparse
 
 import torch
 
-from perception.baselines.cli_common import (add_common_arguments, command_line, resolve_device, set_threads,
+from perception.train_cli import (add_common_arguments, command_line, resolve_device, set_threads,
                                              shortcut_overrides, total_steps)
 from perception.baselines.config_io import apply_overrides
 from perception.baselines.depth_dataset import depth_stream

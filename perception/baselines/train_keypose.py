@@ -14,7 +14,7 @@ import argparse
 
 import torch
 
-from perception.baselines.cli_common import (add_common_arguments, command_line, resolve_device, set_threads,
+from perception.train_cli import (add_common_arguments, command_line, resolve_device, set_threads,
                                              shortcut_overrides, total_steps)
 from perception.baselines.config_io import apply_overrides
 from perception.baselines.keypoints import category_keypoint_table

@@ -1,4 +1,4 @@
-"""Shared command-line pieces of the baselines' training commands."""
+"""Command-line pieces shared by the training commands (StereoPose and the baselines)."""
 from __future__ import annotations
 
 import argparse
