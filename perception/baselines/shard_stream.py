@@ -15,12 +15,14 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-import torch
 from torch.utils.data import DataLoader, IterableDataset, get_worker_info
+
+from perception.stereopose.data import collate, make_loader
 
 Arrays = dict[str, np.ndarray]
 LoadFn = Callable[[Path, int], Arrays]
 PrepareFn = Callable[[Arrays, int, np.random.Generator], "dict[str, np.ndarray] | None"]
+__all__ = ["ShardStream", "collate", "make_loader", "endless"]
 
 
 class ShardStream(IterableDataset):
@@ -81,19 +83,6 @@ class ShardStream(IterableDataset):
                     self.skipped += 1
                     continue
                 yield sample
-
-
-def collate(samples: list[dict[str, np.ndarray]]) -> dict[str, torch.Tensor]:
-    """Stack samples into a batch: each array gains a leading B axis."""
-    if not samples:
-        raise ValueError("cannot collate an empty list of samples")
-    return {key: torch.from_numpy(np.stack([np.asarray(s[key]) for s in samples])) for key in samples[0]}
-
-
-def make_loader(stream: ShardStream, batch_size: int, workers: int = 0) -> DataLoader:
-    """A DataLoader over `stream` with `collate` (last partial batch kept)."""
-    return DataLoader(stream, batch_size=batch_size, num_workers=workers, collate_fn=collate,
-                      pin_memory=torch.cuda.is_available())
 
 
 def endless(loader: DataLoader):

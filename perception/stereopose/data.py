@@ -138,8 +138,9 @@ def collate(samples: list[dict[str, np.ndarray]]) -> dict[str, torch.Tensor]:
     return {key: torch.from_numpy(np.stack([np.asarray(s[key]) for s in samples])) for key in samples[0]}
 
 
-def make_loader(dataset: ShardDataset, batch_size: int, workers: int = 0) -> DataLoader:
-    """A DataLoader over `dataset` with `collate` (last partial batch kept)."""
+def make_loader(dataset: IterableDataset, batch_size: int, workers: int = 0) -> DataLoader:
+    """A DataLoader over `dataset` (a ShardDataset or a baselines ShardStream) with `collate` (last partial
+    batch kept)."""
     return DataLoader(dataset, batch_size=batch_size, num_workers=workers, collate_fn=collate,
                       persistent_workers=False, pin_memory=torch.cuda.is_available())
 
