@@ -3,11 +3,12 @@
     python -m perception.stereopose.evaluate --splits bottle bottle_cup mug --objects 200 --out DIR \
         [--estimators stereopose stereopose_umeyama stereopose_noback oracle_5mm_5deg] [--workers N]
         [--checkpoint DIR] [--seed 0] [--image-size 640 480] [--spp N] [--device auto] [--threads T]
-        [--points M] [--solver FIELD=VALUE ...]
+        [--points M] [--solver FIELD=VALUE ...] [--sensor none|active_stereo|heuristic]
 
 Per split (bottle; bottle + cup; mug) test scenes are rendered with the env (the split's
-categories, stereo RGB only: depth_sensor "none") and every listed estimator runs on the same
-observation. One DESIGN §8 record per estimator and ground-truth object seen by at least
+categories; stereo RGB only unless --sensor adds the simulated depth the RGB-D baselines need,
+e.g. `--sensor active_stereo --estimators stereopose spd_raw spd_completed spd_gtdepth keypose`)
+and every listed estimator runs on the same observation. One DESIGN §8 record per estimator and ground-truth object seen by at least
 `--min-pixels` first-hit pixels in both views (pred null on a miss, with the reason in `error`),
 latency per object, plus `network_s` / `solver_s` for StereoPose. Scenes are taken in order
 (seed = f(--seed, index), as in eval.benchmark) until the split has >= --objects objects; the
@@ -50,6 +51,8 @@ class EvalSettings:
     spp: int | None = None
     """Samples per pixel (None: the env's default)."""
     seed: int = 0
+    sensor: str = "none"
+    """The env's depth_sensor: "none" (stereo RGB only), "active_stereo" or "heuristic"."""
     min_pixels: int = 100
     """An object counts when it has this many first-hit pixels in each view (as eval.benchmark)."""
     stereopose: tuple[tuple[str, object], ...] = ()
@@ -82,7 +85,7 @@ def benchmark_config(settings: EvalSettings, split: str, scenes: int = 1):
     kwargs = {"estimators": settings.estimators,
               "estimator_kwargs": {"checkpoint": settings.checkpoint, **settings.stereopose_kwargs()},
               "split": "test", "categories": SPLITS[split], "scenes": scenes, "seed": settings.seed,
-              "image_size": tuple(settings.image_size), "depth_sensor": "none",
+              "image_size": tuple(settings.image_size), "depth_sensor": settings.sensor,
               "min_visible_pixels": settings.min_pixels, "grasp": False, "qualitative": 0}
     if settings.spp is not None:
         kwargs["spp"] = settings.spp
@@ -255,7 +258,7 @@ def summarize(out: Path, splits: list[str]) -> dict:
             cells += [_fmt(t.get("network_ms_per_object")), _fmt(t.get("solver_ms_per_object"))]
             lines.append(f"| {split} | {name} | " + " | ".join(cells) + " |")
     (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
-    (out / "summary.md").write_text("# StereoPose evaluation (test split, novel instances)\n\n" + "\n".join(lines) + "\n")
+    (out / "summary.md").write_text("# Pose evaluation (test split, novel instances)\n\n" + "\n".join(lines) + "\n")
     print("\n".join(lines))
     return summary
 
@@ -285,6 +288,8 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--image-size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
     parser.add_argument("--spp", type=int, default=None)
     parser.add_argument("--min-pixels", type=int, default=EvalSettings.min_pixels)
+    parser.add_argument("--sensor", default="none", choices=("none", "active_stereo", "heuristic"),
+                        help="depth sensor (the RGB-D baselines need one)")
     parser.add_argument("--device", default="auto")
     parser.add_argument("--points", type=int, default=None, help="StereoPose pixels per view (default: the config's M)")
     parser.add_argument("--solver", action="append", default=[], metavar="FIELD=VALUE",
@@ -296,7 +301,7 @@ def main(argv: list[str] | None = None) -> dict:
     if args.solver:
         extra["solver"] = {k: _json_value(v) for k, _, v in (item.partition("=") for item in args.solver)}
     settings = EvalSettings(tuple(args.estimators), args.checkpoint, args.device, tuple(args.image_size), args.spp,
-                            args.seed, args.min_pixels, tuple(sorted(extra.items())))
+                            args.seed, args.sensor, args.min_pixels, tuple(sorted(extra.items())))
     names = [build_estimator(n, settings.checkpoint, "cpu", stereopose=extra).name for n in settings.estimators]
     if len(set(names)) != len(names):
         parser.error(f"--estimators give duplicate estimator names {names}")
