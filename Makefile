@@ -5,6 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.install-stamp
 LLVM   := $(VENV)/.llvm-stamp
 JOBS   ?= 2
+# JOBS: worker processes of `make bench` (one per core).
 
 .PHONY: install test test-all demo bench clean
 
@@ -35,7 +36,7 @@ demo: install
 BENCH_SCENES ?= 16
 bench: install
 	$(PY) -m eval.benchmark --estimators stereopose spd_completed keypose oracle \
-		--split test --scenes $(BENCH_SCENES) --out out/bench
+		--split test --scenes $(BENCH_SCENES) --workers $(JOBS) --out out/bench
 
 
 clean:
