@@ -99,9 +99,10 @@ class SceneEvaluator:
         from envs.transparent_grasp_env import TransparentGraspEnv
 
         self.config = benchmark_config(settings, split)
-        self.env = TransparentGraspEnv(**self.config.env_kwargs(ground_truth_maps=False))
         self.estimators = [build_estimator(n, settings.checkpoint, settings.device, stereopose=settings.stereopose_kwargs())
                            for n in settings.estimators]
+        privileged = any(e.uses_ground_truth for e in self.estimators)  # e.g. spd_gtdepth reads the true depth
+        self.env = TransparentGraspEnv(**self.config.env_kwargs(ground_truth_maps=privileged))
 
     def run(self, index: int) -> tuple[str, list[dict], int]:
         """(scene id, records, number of evaluated objects)."""
