@@ -40,3 +40,15 @@ def test_evaluate_writes_scored_records_and_resumes(tmp_path):
 def test_estimator_names():
     assert build_estimator("oracle_5mm_5deg").name == "oracle_5mm_5deg"
     assert build_estimator("oracle").name == "oracle"
+
+
+def test_estimators_that_read_ground_truth_depth_get_it():
+    from perception.stereopose.evaluate import EvalSettings, SceneEvaluator
+
+    settings = EvalSettings(estimators=("spd_gtdepth",), device="cpu", image_size=(160, 120), spp=2,
+                            sensor="active_stereo", min_pixels=30)
+    evaluator = SceneEvaluator(settings, "mug")
+    _, records, n = evaluator.run(0)
+    assert n >= 1 and len(records) == n
+    assert not any("ground-truth depth" in str(r.get("error", "")) for r in records)
+    evaluator.env.close()
