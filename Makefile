@@ -33,7 +33,7 @@ demo: install
 	$(PY) -m envs.demo --out out/demo
 
 # The main job: every shipped estimator on the same test scenes, pose and grasp tables.
-BENCH_SCENES ?= 16
+BENCH_SCENES ?= 40
 bench: install
 	$(PY) -m eval.benchmark --estimators stereopose spd_completed keypose oracle \
 		--split test --scenes $(BENCH_SCENES) --workers $(JOBS) --out out/bench
