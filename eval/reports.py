@@ -32,8 +32,8 @@ def grasp_bar_chart(records: list[dict], path: Path) -> Path | None:
             lo, hi = wilson_interval(s, n) if n else (np.nan, np.nan)
             rate = s / n if n else np.nan
             rates.append(100 * rate)
-            low.append(100 * (rate - lo))
-            high.append(100 * (hi - rate))
+            low.append(100 * max(rate - lo, 0.0))  # matplotlib refuses negative error bars
+            high.append(100 * max(hi - rate, 0.0))
         x = np.arange(len(categories)) + (k - (len(estimators) - 1) / 2) * width
         ax.bar(x, rates, width, yerr=[low, high], capsize=3, label=est)
     ax.set_xticks(np.arange(len(categories)), categories)

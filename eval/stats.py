@@ -26,7 +26,9 @@ def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, fl
     denom = 2 * (n + z * z)
     centre = (2 * n * p + z * z) / denom
     half = z * math.sqrt(z * z + 4 * n * p * (1 - p)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    low = 0.0 if k == 0 else max(0.0, centre - half)  # exact bounds at the ends, not 1 - 1e-16
+    high = 1.0 if k == n else min(1.0, centre + half)
+    return low, high
 
 
 def _paired(a, b) -> tuple[np.ndarray, np.ndarray]:

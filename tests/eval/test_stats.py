@@ -17,6 +17,19 @@ def test_wilson_edge_cases():
     assert all(np.isnan(wilson_interval(0, 0)))
     with pytest.raises(ValueError):
         wilson_interval(3, 2)
+    for n in (29, 40, 41, 58):  # the closed form rounds to 1 - 1e-16 here; the bounds are exact
+        assert wilson_interval(n, n)[1] == 1.0 and wilson_interval(0, n)[0] == 0.0
+
+
+def test_grasp_chart_draws_all_success_and_all_failure_bars(tmp_path):
+    from eval.reports import grasp_bar_chart
+
+    def record(est, category, success):
+        return {"estimator": est, "category": category, "gt": {}, "grasp": {"success": success}}
+
+    records = ([record("a", "bottle", True)] * 40 + [record("a", "mug", False)] * 29
+               + [record("b", "bottle", i % 2 == 0) for i in range(41)])
+    assert grasp_bar_chart(records, tmp_path / "g.png").stat().st_size > 0
 
 
 def _pairs(only_a, only_b, both, neither):
