@@ -106,7 +106,7 @@ def plot(table: dict, noises: list[NoiseLevel], path: Path) -> None:
     for category, row in table.items():
         cells = [row[n.label] for n in noises]
         rate = np.array([c["rate"] for c in cells])
-        err = np.array([[c["rate"] - c["ci_low"] for c in cells], [c["ci_high"] - c["rate"] for c in cells]])
+        err = np.maximum(0.0, [[c["rate"] - c["ci_low"] for c in cells], [c["ci_high"] - c["rate"] for c in cells]])
         ax.errorbar(x, 100 * rate, yerr=100 * err, marker="o", capsize=3, label=category)
     ax.set_xticks(x, [n.label for n in noises])
     ax.set_xlabel("oracle pose noise (translation / rotation)")
