@@ -81,7 +81,8 @@ def qualitative_sheet(sheet: dict, path: Path) -> Path:
         for j, pose in enumerate(per.values()):
             for seg in _box_edges(pose["R"], pose["t"], pose["extents"]):
                 uv = project(K, I, seg)
-                ax.plot(uv[:, 0], uv[:, 1], color=colours(k), lw=1.0, label=name if j == 0 and seg is not None else None)
+                label = name if j == 0 and seg is not None else None
+                ax.plot(uv[:, 0], uv[:, 1], color=colours(k), lw=1.0, label=label)
     handles, labels = ax.get_legend_handles_labels()
     unique = dict(zip(labels, handles))
     ax.legend(unique.values(), unique.keys(), fontsize=6, loc="lower right")

@@ -9,8 +9,8 @@ Per split (bottle; bottle + cup; mug) test scenes are rendered with the env (the
 categories; stereo RGB only unless --sensor adds the simulated depth the RGB-D baselines need,
 e.g. `--sensor active_stereo --estimators stereopose spd_raw spd_completed spd_gtdepth keypose`)
 and every listed estimator runs on the same observation. One DESIGN §8 record per estimator and
-ground-truth object seen by at least `--min-pixels` first-hit pixels in both views (pred null on a miss, with the reason in `error`),
-latency per object, plus `network_s` / `solver_s` for StereoPose. Scenes are taken in order
+ground-truth object seen by at least `--min-pixels` first-hit pixels in both views (pred null on a
+miss, with the reason in `error`), latency per object, plus `network_s` / `solver_s` for StereoPose. Scenes are taken in order
 (seed = f(--seed, index), as in eval.benchmark) until the split has >= --objects objects; the
 count does not depend on --workers. Records are committed per scene (DIR/SPLIT/records.jsonl +
 done.txt), so a rerun resumes. Then `eval.score` writes DIR/SPLIT/{metrics.json, table.md, curves},
