@@ -17,7 +17,8 @@ class OracleEstimator(PoseEstimator):
     """Returns the true pose of every object; the only estimator fed ground truth.
 
     With noise, each estimate is rotated by exactly `rotation_noise_deg` about a random axis and
-    shifted by exactly `translation_noise_m` in a random direction (drawn from `seed`).
+    shifted by exactly `translation_noise_m` in a random direction (drawn from `seed` and the
+    object's true position, so the same object gets the same noise on every call).
     """
 
     uses_ground_truth = True
@@ -27,7 +28,7 @@ class OracleEstimator(PoseEstimator):
             raise ValueError("noise sizes must be >= 0")
         self.rotation_noise_deg = float(rotation_noise_deg)
         self.translation_noise_m = float(translation_noise_m)
-        self.rng = np.random.default_rng(seed)
+        self.seed = int(seed)
         noisy = self.rotation_noise_deg > 0 or self.translation_noise_m > 0
         self.name = (f"oracle_{self.translation_noise_m * 1000:g}mm_{self.rotation_noise_deg:g}deg"
                      if noisy else "oracle")
@@ -40,11 +41,17 @@ class OracleEstimator(PoseEstimator):
         estimates = []
         for gt in objects:
             R, t = np.asarray(gt["R"], float), np.asarray(gt["t"], float)
+            rng = self._noise_rng(t)
             if self.rotation_noise_deg > 0:
-                axis = self.rng.normal(size=3)
+                axis = rng.normal(size=3)
                 R = rotation_about(axis, np.deg2rad(self.rotation_noise_deg)) @ R
             if self.translation_noise_m > 0:
-                step = self.rng.normal(size=3)
+                step = rng.normal(size=3)
                 t = t + self.translation_noise_m * step / np.linalg.norm(step)
             estimates.append(PoseEstimate(int(gt["slot"]), gt["category"], R, t, np.asarray(gt["extents"], float)))
         return estimates
+
+    def _noise_rng(self, t: np.ndarray) -> np.random.Generator:
+        """A generator seeded by `seed` and the object's true position: the same object gets the same
+        noise whatever the call order, so records do not depend on how scenes are spread over workers."""
+        return np.random.default_rng([self.seed, *np.frombuffer(np.asarray(t, np.float64).tobytes(), np.uint32)])

@@ -10,10 +10,10 @@ categories; stereo RGB only unless --sensor adds the simulated depth the RGB-D b
 e.g. `--sensor active_stereo --estimators stereopose spd_raw spd_completed spd_gtdepth keypose`)
 and every listed estimator runs on the same observation. One DESIGN §8 record per estimator and
 ground-truth object seen by at least `--min-pixels` first-hit pixels in both views (pred null on a
-miss, with the reason in `error`), latency per object, plus `network_s` / `solver_s` for StereoPose. Scenes are taken in order
-(seed = f(--seed, index), as in eval.benchmark) until the split has >= --objects objects; the
-count does not depend on --workers. Records are committed per scene (DIR/SPLIT/records.jsonl +
-done.txt), so a rerun resumes. Then `eval.score` writes DIR/SPLIT/{metrics.json, table.md, curves},
+miss, with the reason in `error`), latency per object, plus `network_s` / `solver_s` for
+StereoPose. Scenes are taken in order (seed = f(--seed, index), as in eval.benchmark) until the
+split has >= --objects objects; the count does not depend on --workers. Records are committed
+per scene (DIR/SPLIT/records.jsonl + done.txt), so a rerun resumes. Then `eval.score` writes DIR/SPLIT/{metrics.json, table.md, curves},
 and DIR/summary.json + summary.md hold the headline columns and the network / solver timings.
 
 Estimator names: stereopose[_umeyama][_noback] (this package, --checkpoint), oracle or
@@ -62,10 +62,9 @@ class EvalSettings:
         return dict(self.stereopose)
 
 
-def build_estimator(name: str, checkpoint: str | None = None, device: str = "auto", seed: int = 0,
-                    stereopose: dict | None = None):
-    """The estimator called `name` (see the module docstring); `seed` seeds the oracle's noise and
-    `stereopose` holds extra StereoPoseEstimator keyword arguments."""
+def build_estimator(name: str, checkpoint: str | None = None, device: str = "auto", stereopose: dict | None = None):
+    """The estimator called `name` (see the module docstring); `stereopose` holds extra
+    StereoPoseEstimator keyword arguments."""
     from perception.registry import make_estimator
     from perception.stereopose.estimator import StereoPoseEstimator
 
@@ -73,8 +72,6 @@ def build_estimator(name: str, checkpoint: str | None = None, device: str = "aut
     if variant:
         return StereoPoseEstimator(checkpoint, device=device, mode="umeyama" if variant[1] else "decoupled",
                                    use_back=not variant[2], **(stereopose or {}))
-    if name.startswith("oracle_"):
-        return make_estimator(name, seed=seed)
     return make_estimator(name)
 
 
@@ -99,7 +96,8 @@ class SceneEvaluator:
         from envs.transparent_grasp_env import TransparentGraspEnv
 
         self.config = benchmark_config(settings, split)
-        self.estimators = [build_estimator(n, settings.checkpoint, settings.device, stereopose=settings.stereopose_kwargs())
+        extra = settings.stereopose_kwargs()
+        self.estimators = [build_estimator(n, settings.checkpoint, settings.device, stereopose=extra)
                            for n in settings.estimators]
         privileged = any(e.uses_ground_truth for e in self.estimators)  # e.g. spd_gtdepth reads the true depth
         self.env = TransparentGraspEnv(**self.config.env_kwargs(ground_truth_maps=privileged))
@@ -118,8 +116,6 @@ class SceneEvaluator:
                      and right.get(o["slot"], 0) >= self.config.min_visible_pixels]
         records = []
         for spec, estimator in zip(self.config.estimators, self.estimators):
-            if spec.startswith("oracle"):  # noise drawn per scene: the same whatever the worker
-                estimator = build_estimator(spec, seed=seed)
             estimates, errors, times = self._estimate(estimator, obs, info)
             for o in evaluated:
                 e = estimates.get(o["slot"])

@@ -68,3 +68,15 @@ def test_oracle_noise_has_the_exact_size():
     with pytest.raises(ValueError, match="ground truth"):
         OracleEstimator().estimate(obs)
     assert issubclass(OracleEstimator, PoseEstimator) and OracleEstimator.uses_ground_truth
+
+
+def test_oracle_noise_does_not_depend_on_call_order():
+    objects = [{"slot": s, "category": "cup", "R": np.eye(3), "t": np.array([0.1 * s, 0.0, 0.6]),
+                "extents": np.array([0.07, 0.1, 0.07])} for s in (1, 2)]
+    obs = Observation.from_dict(_obs())
+    oracle = OracleEstimator(rotation_noise_deg=5, translation_noise_m=0.01, seed=3)
+    first = {e.slot: e for e in oracle.estimate(obs, objects)}
+    again = {e.slot: e for e in oracle.estimate(obs, objects[::-1])}
+    for slot in (1, 2):
+        assert np.array_equal(first[slot].R, again[slot].R) and np.array_equal(first[slot].t, again[slot].t)
+    assert not np.allclose(first[1].R, first[2].R)

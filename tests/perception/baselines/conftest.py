@@ -88,14 +88,3 @@ def tiny_checkpoints(tmp_path_factory, crop_shards) -> dict[str, Path]:
                                 ("keypose", tiny_keypose_config(), lambda c: keypose_model(c, "train", 1))):
         out[name] = save_checkpoint(root / name, model(config), config, {"command": "tests"})
     return out
-
-
-@pytest.fixture(autouse=True)
-def one_torch_thread():
-    """Tiny networks run fastest on one thread (and two threads stall on a busy 2-core machine)."""
-    import torch
-
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)

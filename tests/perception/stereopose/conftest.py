@@ -1,6 +1,5 @@
 """Fixtures: a tiny StereoPose config and synthetic shard directories (see synthetic_shards.py)."""
 import pytest
-import torch
 
 from perception.stereopose.config import apply_overrides, get_config
 from tests.perception.stereopose.synthetic_shards import write_shard_dir
@@ -16,15 +15,6 @@ TINY = ["model.crop_size=32", "model.backbone_width=8", "model.backbone_stride=8
 def tiny_config(*overrides: str):
     """A seconds-fast config on 32 px crops (plus extra 'section.field=value' overrides)."""
     return apply_overrides(get_config("cpu"), TINY + list(overrides))
-
-
-@pytest.fixture(autouse=True)
-def one_torch_thread():
-    """Tiny tensors gain nothing from threads, and on a shared 2-core machine OpenMP barriers stall."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
 
 
 @pytest.fixture
