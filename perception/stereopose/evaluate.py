@@ -14,7 +14,8 @@ miss, with the reason in `error`), latency per object, plus `network_s` / `solve
 StereoPose. Scenes are taken in order (seed = f(--seed, index), as in eval.benchmark) until the
 split has >= --objects objects; the count does not depend on --workers. Records are committed
 per scene (DIR/SPLIT/records.jsonl + done.txt), so a rerun resumes. Then `eval.score` writes
-DIR/SPLIT/{metrics.json, table.md, curves}, and DIR/summary.json + summary.md hold the headline columns and the network / solver timings.
+DIR/SPLIT/{metrics.json, table.md, curves}, and DIR/summary.json + summary.md hold the headline
+columns and the network / solver timings.
 
 Estimator names: stereopose[_umeyama][_noback] (this package, --checkpoint), oracle or
 oracle_<mm>mm_<deg>deg (ground truth plus exact-size noise), or any `make_estimator` spec.
