@@ -33,6 +33,11 @@ class VhacdParams:
     min_volume_per_hull: float = 0.0001
 
 
+COLLISION_FACE_BUDGET = 50_000
+"""Meshes with more faces are decimated (quadric edge collapse) to this many before V-HACD; the
+rendered mesh keeps every face. Our procedural glassware has 2-20k faces."""
+
+
 @dataclass(frozen=True)
 class CollisionMesh:
     """A cached decomposition: the OBJ file PyBullet loads, and whether it came from the cache."""
@@ -43,8 +48,8 @@ class CollisionMesh:
 
 def cache_key(asset, params: VhacdParams) -> str:
     """Hex key from the asset's name, geometry hash and the decomposition parameters."""
-    spec = json.dumps({"name": asset.name, "mesh": asset.mesh_hash, "vhacd": dataclasses.asdict(params)},
-                      sort_keys=True)
+    spec = json.dumps({"name": asset.name, "mesh": asset.mesh_hash, "vhacd": dataclasses.asdict(params),
+                       "face_budget": COLLISION_FACE_BUDGET}, sort_keys=True)
     return hashlib.sha256(spec.encode()).hexdigest()[:24]
 
 
@@ -71,7 +76,7 @@ def collision_mesh(asset, params: VhacdParams = VhacdParams()) -> CollisionMesh:
         return CollisionMesh(target, True)
     with tempfile.TemporaryDirectory(dir=directory) as tmp:
         source = Path(tmp) / "in.obj"
-        write_obj(source, asset.vertices, asset.faces)
+        write_obj(source, *decimated(asset.vertices, asset.faces, COLLISION_FACE_BUDGET))
         out = Path(tmp) / "out.obj"
         with _quiet_stdout():
             pybullet.vhacd(str(source), str(out), str(Path(tmp) / "log.txt"),
@@ -82,6 +87,18 @@ def collision_mesh(asset, params: VhacdParams = VhacdParams()) -> CollisionMesh:
             raise RuntimeError(f"V-HACD produced no hulls for {asset.name}")
         os.replace(out, target)  # atomic: parallel workers never see a partial file
     return CollisionMesh(target, False)
+
+
+def decimated(vertices: np.ndarray, faces: np.ndarray, budget: int) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (V', 3), faces (F', 3)) with F' <= `budget`: the mesh itself when it fits, else a
+    quadric-decimated copy (fast_simplification)."""
+    if len(faces) <= budget:
+        return vertices, faces
+    import fast_simplification
+
+    out_vertices, out_faces = fast_simplification.simplify(np.asarray(vertices, np.float64), np.asarray(faces, np.int32),
+                                                           target_count=budget)
+    return np.asarray(out_vertices, np.float64), np.asarray(out_faces, np.int64)
 
 
 def write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:

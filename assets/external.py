@@ -38,20 +38,26 @@ def load_mesh_asset(path: str | Path, category: str, *, rotation: np.ndarray | N
             watertight (when required), non-finite coordinates, or a degenerate / implausible size.
     """
     check_category(category)
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not np.isfinite(scale) or scale <= 0:
+        raise ValueError(f"scale must be a positive finite number (e.g. 0.001 for a file in mm), got {scale!r}; "
+                         "mirror a mesh with `rotation`, not a negative scale")
     path = Path(path)
     if path.suffix.lower() not in SUPPORTED_SUFFIXES:
         raise MeshFileError(f"{path}: unsupported mesh format {path.suffix!r}; use one of {SUPPORTED_SUFFIXES}")
     if not path.is_file():
         raise MeshFileError(f"{path}: no such file")
     try:
-        loaded = trimesh.load(path, force="mesh", process=True)
+        loaded = trimesh.load(path, force="mesh", process=False)  # raw: processing would drop NaN vertices
     except Exception as err:  # trimesh raises many types for corrupt files
         raise MeshFileError(f"{path}: unreadable mesh file ({type(err).__name__}: {err})") from err
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
         raise MeshFileError(f"{path}: the file holds no triangles")
+    bad = ~np.isfinite(np.asarray(loaded.vertices, np.float64)).all(axis=1)
+    if bad.any():
+        raise MeshFileError(f"{path}: {int(bad.sum())} vertices have non-finite (NaN or infinite) coordinates, "
+                            f"e.g. vertex {int(np.flatnonzero(bad)[0])}")
+    loaded.process()  # merge duplicate vertices (as a loader with process=True would)
     vertices = np.asarray(loaded.vertices, np.float64) * float(scale)
-    if not np.all(np.isfinite(vertices)):
-        raise MeshFileError(f"{path}: non-finite vertex coordinates")
     if rotation is not None:
         rotation = np.asarray(rotation, np.float64)
         if rotation.shape != (3, 3) or not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6) \

@@ -2,8 +2,8 @@
 estimator's best grasp of every object tried from the same saved physics state."""
 from __future__ import annotations
 
-import time
-import traceback
+import contextlib
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,7 +12,8 @@ from envs.transparent_grasp_env import TransparentGraspEnv
 from eval.bench_config import BenchmarkConfig, scene_id, scene_seed
 from eval.records import make_record
 from grasping.planner import grasp_to_action, plan_grasps
-from perception import Observation, PoseEstimate, make_estimator
+from eval.estimate_guard import run_estimator
+from perception import EstimatorLike, Observation, PoseEstimate, make_estimator
 
 
 @dataclass
@@ -31,14 +32,44 @@ def _pred(e: PoseEstimate) -> dict:
     return {"R": e.R, "t": e.t, "extents": e.extents, "score": e.score}
 
 
+def make_estimators(config: BenchmarkConfig) -> dict[str, EstimatorLike]:
+    """One instance of every estimator of `config`, by spec; ValueError when two share a name
+    (their records could not be told apart)."""
+    estimators = {spec: make_estimator(spec, **config.estimator_kwargs.get(spec, {})) for spec in config.estimators}
+    seen: dict[str, str] = {}
+    for spec, estimator in estimators.items():
+        if estimator.name in seen:
+            raise ValueError(f"estimators {seen[estimator.name]!r} and {spec!r} are both named {estimator.name!r}; "
+                             "records are keyed by name, so give each a distinct one")
+        seen[estimator.name] = spec
+    return estimators
+
+
+@contextlib.contextmanager
+def torch_threads(threads: int):
+    """Run torch at `threads` intra-op threads (when torch is loaded), then restore the count.
+
+    Every worker layout then computes estimates with the same thread count, so records do not
+    depend on --workers or --ray (a reduction split over other threads rounds differently)."""
+    torch = sys.modules.get("torch")
+    if torch is None:
+        yield
+        return
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
 class SceneRunner:
     """Owns one env and one instance of every estimator (one per worker process)."""
 
     def __init__(self, config: BenchmarkConfig):
         self.config = config
-        self.estimators = {spec: make_estimator(spec, **config.estimator_kwargs.get(spec, {}))
-                           for spec in config.estimators}
-        privileged = any(e.uses_ground_truth for e in self.estimators.values())
+        self.estimators = make_estimators(config)
+        privileged = any(getattr(e, "uses_ground_truth", False) for e in self.estimators.values())
         self.env = TransparentGraspEnv(**config.env_kwargs(ground_truth_maps=privileged))
 
     def close(self) -> None:
@@ -55,7 +86,9 @@ class SceneRunner:
         ignored = {o["slot"] for o in info["objects"]} - {o["slot"] for o in evaluated}
         records, poses = [], {}
         for spec, estimator in self.estimators.items():
-            valid, errors, latency = self._estimate(estimator, obs, info)
+            with torch_threads(c.estimator_threads):
+                outcome = run_estimator(estimator, obs, info, c.estimate_timeout_s)
+            valid, errors, latency = outcome.valid, outcome.errors, outcome.latency_s
             per_object = latency / max(len(evaluated), 1)
             poses[estimator.name] = valid
             for o in evaluated:
@@ -76,32 +109,6 @@ class SceneRunner:
                            "truth": evaluated, "poses": {n: {s: _pred(e) for s, e in v.items()} for n, v in poses.items()},
                            "extras": {n: {s: e.extras for s, e in v.items()} for n, v in poses.items()}}
         return SceneResult(name, records, qualitative)
-
-    def _estimate(self, estimator, obs: Observation, info: dict):
-        """(valid estimates by slot, error text by slot, seconds). Raising or NaN output: misses."""
-        errors: dict[int, str] = {}
-        start = time.perf_counter()
-        try:
-            estimates = estimator.estimate(obs, ground_truth=info) if estimator.uses_ground_truth \
-                else estimator.estimate(obs)
-        except Exception as err:  # an estimator's failure is a recorded miss, never a crash of the run
-            latency = time.perf_counter() - start
-            message = f"{type(err).__name__}: {err}"
-            traceback.print_exc(limit=2)
-            return {}, {o["slot"]: message for o in info["objects"]}, latency
-        latency = time.perf_counter() - start
-        valid: dict[int, PoseEstimate] = {}
-        for e in estimates:
-            problems = e.problems()
-            if problems:
-                errors[e.slot] = "invalid estimate: " + "; ".join(problems)
-            elif e.slot not in valid or e.score > valid[e.slot].score:
-                valid[e.slot] = e
-        failures = getattr(estimator, "last_failures", None) or {}
-        for o in info["objects"]:
-            if o["slot"] not in valid and o["slot"] not in errors:
-                errors[o["slot"]] = str(failures.get(o["slot"], "no estimate"))
-        return valid, errors, latency
 
     def _grasp(self, obs: Observation, slot: int, pred: PoseEstimate | None, valid: dict) -> dict:
         """The trial of the best planned grasp of `slot` from this estimator's poses."""

@@ -7,30 +7,52 @@ nothing is duplicated.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
-import os
 from pathlib import Path
 
+from assets.atomic import atomic_write_text
 from eval.bench_config import BenchmarkConfig
 from eval.records import RecordWriter, drop_incomplete_tail
 
 
 class RecordStore:
-    """The output directory of one run: config.json, records.jsonl, done.txt."""
+    """The output directory of one run: config.json, records.jsonl, done.txt.
+
+    config.json is written with the first committed scene, so a run that fails before it (a bad
+    option, a missing checkpoint) leaves nothing that blocks the corrected rerun. A directory
+    whose config.json differs in anything but `scenes` is refused; its `scenes` is the largest
+    number of scenes ever asked for, so a rerun with fewer scenes does not misdescribe it.
+    """
 
     def __init__(self, out: str | Path, config: BenchmarkConfig):
         self.out = Path(out)
-        self.out.mkdir(parents=True, exist_ok=True)
         self.records_path = self.out / "records.jsonl"
         self.done_path = self.out / "done.txt"
-        config_path = self.out / "config.json"
-        if config_path.exists():
-            stored = BenchmarkConfig.from_json(config_path.read_text())
+        self.config_path = self.out / "config.json"
+        self.config = config
+        self.stored_scenes = 0
+        if self.config_path.exists():
+            try:
+                stored = BenchmarkConfig.from_json(self.config_path.read_text())
+            except (ValueError, TypeError, KeyError) as err:
+                raise ValueError(f"{self.config_path} is not a benchmark configuration ({err}); "
+                                 "choose another --out") from None
             if _resumable(stored) != _resumable(config):
-                raise ValueError(f"{self.out} holds a run with another configuration ({config_path}); "
-                                 "resume it with the same options or choose another --out")
-        config_path.write_text(json.dumps(json.loads(config.to_json()), indent=1))
+                changed = sorted(k for k, v in _resumable(config).items() if _resumable(stored).get(k) != v)
+                raise ValueError(f"{self.out} holds a run with another configuration (differs in "
+                                 f"{', '.join(changed)}; see {self.config_path}); resume it with the same options "
+                                 "or choose another --out")
+            self.stored_scenes = stored.scenes
+        self.out.mkdir(parents=True, exist_ok=True)
         self.done = self._repair()
+
+    def write_config(self) -> None:
+        """Write config.json (done by `add`; other modes that share the directory call it)."""
+        scenes = max(self.stored_scenes, self.config.scenes)
+        raw = json.loads(dataclasses.replace(self.config, scenes=scenes).to_json())
+        atomic_write_text(self.config_path, json.dumps(raw, indent=1))
+        self.stored_scenes = scenes
 
     def _repair(self) -> set[str]:
         """Finished scene ids; drops records of unfinished scenes and any half-written line."""
@@ -41,21 +63,30 @@ class RecordStore:
         if self.records_path.exists():
             drop_incomplete_tail(self.records_path)
             lines = self.records_path.read_text().splitlines(keepends=True)
-            kept = [line for line in lines if str(json.loads(line)["scene"]) in done]
+            kept = [line for number, line in enumerate(lines, 1) if _scene_of(line, self.records_path, number) in done]
             if len(kept) != len(lines):
-                tmp = self.records_path.with_suffix(".tmp")
-                tmp.write_text("".join(kept))
-                os.replace(tmp, self.records_path)
+                atomic_write_text(self.records_path, "".join(kept))
         return done
 
     def add(self, scene: str, records: list[dict]) -> None:
-        """Commit one scene: its records, then its marker."""
+        """Commit one scene: its records, then its marker (config.json first, once per run)."""
+        if self.stored_scenes < self.config.scenes or not self.config_path.exists():
+            self.write_config()
         with RecordWriter(self.records_path) as writer:
             for record in records:
                 writer.write(record)
         with open(self.done_path, "a") as f:
             f.write(scene + "\n")
         self.done.add(scene)
+
+
+def _scene_of(line: str, path: Path, number: int) -> str:
+    """The scene id of one records line; ValueError naming the line when it is damaged."""
+    try:
+        return str(json.loads(line)["scene"])
+    except (json.JSONDecodeError, KeyError, TypeError) as err:
+        raise ValueError(f"{path} line {number} is damaged ({type(err).__name__}); the file was changed by hand "
+                         "or by another program: repair or remove it") from None
 
 
 def _resumable(config: BenchmarkConfig) -> dict:

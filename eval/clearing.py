@@ -12,12 +12,16 @@ from pathlib import Path
 
 from envs.transparent_grasp_env import TransparentGraspEnv
 from eval.bench_config import BenchmarkConfig, scene_id, scene_seed
+from eval.bench_scene import make_estimators
+from eval.bench_store import RecordStore
+from eval.estimate_guard import run_estimator
+from eval.records import drop_incomplete_tail
 from eval.stats import wilson_interval
 from grasping.planner import grasp_to_action, plan_grasps
-from perception import Observation, make_estimator
+from perception import Observation
 
 
-def clear_table(env: TransparentGraspEnv, estimator, seed: int) -> dict:
+def clear_table(env: TransparentGraspEnv, estimator, seed: int, timeout_s: float | None = None) -> dict:
     """One episode; returns attempts, successes, objects and cleared fraction."""
     obs, info = env.reset(seed=seed)
     n_objects = len(info["objects"])
@@ -25,13 +29,12 @@ def clear_table(env: TransparentGraspEnv, estimator, seed: int) -> dict:
     reasons: list[str] = []
     for _ in range(2 * n_objects):
         o = Observation.from_dict(obs)
-        try:
-            estimates = estimator.estimate(o, ground_truth=info) if estimator.uses_ground_truth else estimator.estimate(o)
-        except Exception as err:  # counts as a failed attempt, never a crash
-            reasons.append(f"estimator error: {type(err).__name__}")
+        outcome = run_estimator(estimator, o, info, timeout_s)
+        if outcome.call_error:  # counts as a failed attempt, never a crash
+            reasons.append(f"estimator error: {outcome.call_error}")
             attempts += 1
             continue
-        estimates = [e for e in estimates if not e.problems()]
+        estimates = list(outcome.valid.values())
         grasps = [g for e in estimates for g in plan_grasps(e, o.T_world_camera, [x for x in estimates if x is not e])[:1]]
         attempts += 1
         if not grasps:
@@ -50,19 +53,21 @@ def clear_table(env: TransparentGraspEnv, estimator, seed: int) -> dict:
 
 def run_clearing(config: BenchmarkConfig, out: Path, indices: list[int]) -> list[dict]:
     """Clearing episodes for every estimator and scene, appended to out/clearing.jsonl (resumable)."""
+    store = RecordStore(out, config)  # refuses a directory of a run with other options
     path = out / "clearing.jsonl"
     done = set()
     if path.exists():
+        drop_incomplete_tail(path)  # a row cut short by a killed run
         done = {(r["scene"], r["estimator_spec"]) for r in map(json.loads, path.read_text().splitlines()) if r}
     env = TransparentGraspEnv(**config.env_kwargs(ground_truth_maps=True))
     try:
-        for spec in config.estimators:
-            estimator = make_estimator(spec, **config.estimator_kwargs.get(spec, {}))
+        for spec, estimator in make_estimators(config).items():
             for i in indices:
                 if (scene_id(config, i), spec) in done:
                     continue
                 row = {"scene": scene_id(config, i), "estimator": estimator.name, "estimator_spec": spec,
-                       **clear_table(env, estimator, scene_seed(config, i))}
+                       **clear_table(env, estimator, scene_seed(config, i), config.estimate_timeout_s)}
+                store.write_config()
                 with open(path, "a") as f:
                     f.write(json.dumps(row) + "\n")
     finally:

@@ -1,5 +1,5 @@
 """Pose estimators: the estimator API and registry, StereoPose, baselines and the oracle."""
-from perception.api import Observation, PoseEstimate, PoseEstimator
+from perception.api import CheckpointError, EstimatorLike, Observation, PoseEstimate, PoseEstimator
 from perception.registry import list_estimators, make_estimator
 
-__all__ = ["Observation", "PoseEstimate", "PoseEstimator", "make_estimator", "list_estimators"]
+__all__ = ["CheckpointError", "EstimatorLike", "Observation", "PoseEstimate", "PoseEstimator", "make_estimator", "list_estimators"]

@@ -6,8 +6,9 @@ Slots: the env's instance masks hold 0 for "no object" and i >= 1 for slot i; th
 from __future__ import annotations
 
 import abc
+import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -55,7 +56,12 @@ class Observation:
         return cls(left, np.asarray(obs["right_rgb"]), np.asarray(obs["depth"], np.float32),
                    np.asarray(obs["instance_mask"]), np.asarray(obs["instance_mask_right"]),
                    np.asarray(obs["category"], np.int64), np.asarray(obs["K"], np.float64),
-                   float(np.asarray(obs["baseline"])), np.asarray(obs["T_world_camera"], np.float64))
+                   _scalar("baseline", obs["baseline"]), np.asarray(obs["T_world_camera"], np.float64))
+
+    def copy(self) -> "Observation":
+        """A deep copy: every array is new, so changes to it never reach the original."""
+        return dataclasses.replace(self, **{f.name: np.array(getattr(self, f.name), copy=True)
+                                            for f in dataclasses.fields(self) if f.name != "baseline"})
 
     @property
     def image_size(self) -> tuple[int, int]:
@@ -65,6 +71,14 @@ class Observation:
     def slots(self) -> list[tuple[int, str]]:
         """(slot, category name) of every occupied slot, in slot order."""
         return [(i + 1, CATEGORIES[c]) for i, c in enumerate(self.category) if c >= 0]
+
+
+def _scalar(key: str, value) -> float:
+    """A one-element value (shape () or (1,), as the env gives `baseline`) as a float."""
+    array = np.asarray(value, np.float64)
+    if array.size != 1:
+        raise ValueError(f"{key} must hold one value (shape () or (1,)), got shape {array.shape}")
+    return float(array.reshape(-1)[0])
 
 
 @dataclass
@@ -115,6 +129,24 @@ class PoseEstimate:
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = self.R, self.t
         return T
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint directory is missing, incomplete, corrupt, or does not match its config."""
+
+
+@runtime_checkable
+class EstimatorLike(Protocol):
+    """What the benchmark needs of an estimator: a `name` and an `estimate` method.
+
+    Any object with both is accepted (structural typing); `PoseEstimator` is a convenience base.
+    Optional attributes, read with defaults: `uses_ground_truth` (False) and `last_failures` ({}).
+    """
+
+    name: str
+
+    def estimate(self, obs: Observation) -> list[PoseEstimate]:
+        ...
 
 
 class PoseEstimator(abc.ABC):

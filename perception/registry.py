@@ -7,7 +7,7 @@ import re
 from importlib.metadata import entry_points
 from typing import Callable
 
-from perception.api import PoseEstimator
+from perception.api import EstimatorLike
 
 ENTRY_POINT_GROUP = "transparent_grasp.estimators"
 
@@ -27,7 +27,7 @@ NOISY_ORACLE = re.compile(r"oracle_([0-9.]+)mm_([0-9.]+)deg")
 """`oracle_<mm>mm_<deg>deg`: the oracle with translation / rotation noise of exactly that size."""
 
 
-def _load(target: str) -> Callable[..., PoseEstimator]:
+def _load(target: str) -> Callable[..., EstimatorLike]:
     module_name, _, attr = target.partition(":")
     if not module_name or not attr:
         raise ValueError(f"estimator spec {target!r} is not of the form 'package.module:factory'")
@@ -50,7 +50,7 @@ def list_estimators() -> list[str]:
     return list(BUILTIN) + ["oracle_<mm>mm_<deg>deg"] + sorted(n for n in _plugins() if n not in BUILTIN)
 
 
-def make_estimator(spec: str, **kwargs) -> PoseEstimator:
+def make_estimator(spec: str, **kwargs) -> EstimatorLike:
     """Create an estimator from a built-in name, `oracle_<mm>mm_<deg>deg`, a plug-in name or a
     "module:factory" string."""
     noisy = NOISY_ORACLE.fullmatch(spec)
@@ -70,6 +70,15 @@ def make_estimator(spec: str, **kwargs) -> PoseEstimator:
                              "(or give 'package.module:factory')")
         factory = plugins[spec].load()
     estimator = factory(**kwargs)
-    if not isinstance(estimator, PoseEstimator):
-        raise TypeError(f"{spec!r} made a {type(estimator).__name__}, not a PoseEstimator")
+    check_estimator(estimator, spec)
     return estimator
+
+
+def check_estimator(estimator: object, spec: str = "estimator") -> None:
+    """TypeError unless `estimator` has a non-empty string `name` and a callable `estimate`
+    (a `PoseEstimator` subclass, or any object of that shape: see `EstimatorLike`)."""
+    if not isinstance(estimator, EstimatorLike) or not callable(getattr(estimator, "estimate", None)):
+        raise TypeError(f"{spec!r} made a {type(estimator).__name__}, which has no `name` and `estimate(obs)`: "
+                        "not an estimator (see perception.EstimatorLike)")
+    if not isinstance(estimator.name, str) or not estimator.name:
+        raise TypeError(f"{spec!r} made an estimator whose name is {estimator.name!r}; expected a non-empty string")

@@ -10,15 +10,15 @@ The resume state (optimizer, step) is StereoPose's `resume/state.pt`, not part o
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Callable, TypeVar
 
 import torch
 from torch import nn
 
+from assets.atomic import atomic_write
 from perception.baselines.config_io import config_from_json, config_to_json
-from perception.stereopose.checkpoint import CheckpointError, load_resume_state, save_resume_state
+from perception.stereopose.checkpoint import CheckpointError, load_resume_state, load_weights, save_resume_state
 
 MODEL_FILE, CONFIG_FILE, TRAIN_FILE = "model.pt", "config.json", "train.json"
 CHECKPOINT_ROOT = Path(__file__).resolve().parents[2] / "assets" / "checkpoints"
@@ -30,21 +30,16 @@ __all__ = ["CHECKPOINT_ROOT", "CheckpointError", "save_checkpoint", "load_checkp
            "save_resume_state", "load_resume_state", "state_dict_problems"]
 
 
-def _atomic_write(path: Path, write: Callable[[Path], None]) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    write(tmp)
-    os.replace(tmp, path)
-
 
 def save_checkpoint(directory: str | Path, model: nn.Module, config, train_info: dict | None = None) -> Path:
     """Write model.pt (CPU state_dict), config.json and train.json (if given), each atomically."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
-    _atomic_write(directory / MODEL_FILE, lambda p: torch.save(state, p))
-    _atomic_write(directory / CONFIG_FILE, lambda p: p.write_text(config_to_json(config)))
+    atomic_write(directory / MODEL_FILE, lambda p: torch.save(state, p))
+    atomic_write(directory / CONFIG_FILE, lambda p: p.write_text(config_to_json(config)))
     if train_info is not None:
-        _atomic_write(directory / TRAIN_FILE, lambda p: p.write_text(json.dumps(train_info, indent=2)))
+        atomic_write(directory / TRAIN_FILE, lambda p: p.write_text(json.dumps(train_info, indent=2)))
     return directory
 
 
@@ -75,10 +70,7 @@ def load_checkpoint(directory: str | Path, config_cls: type[C], build: Callable[
         config = config_from_json(config_cls, config_path.read_text())
     except (ValueError, TypeError, json.JSONDecodeError) as err:
         raise CheckpointError(f"{config_path}: not a valid {config_cls.__name__} ({err}){hint}") from err
-    try:
-        state = torch.load(model_path, map_location="cpu", weights_only=True)
-    except Exception as err:  # a truncated or foreign file
-        raise CheckpointError(f"{model_path} does not load with weights_only=True ({err}){hint}") from err
+    state = load_weights(model_path, hint)
     model = build(config)
     problems = state_dict_problems(model.state_dict(), state)
     if problems:

@@ -9,11 +9,12 @@ schedule, step) lives apart in `resume/state.pt`, which is not part of the shipp
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import torch
 
+from assets.atomic import atomic_write
+from perception.api import CheckpointError
 from perception.stereopose.config import StereoPoseConfig
 from perception.stereopose.model import StereoPoseNet
 
@@ -21,14 +22,21 @@ MODEL_FILE, CONFIG_FILE, TRAIN_FILE = "model.pt", "config.json", "train.json"
 RESUME_FILE = Path("resume") / "state.pt"
 
 
-class CheckpointError(RuntimeError):
-    """A checkpoint directory is missing, incomplete, or does not match its config."""
+def load_weights(path: Path, hint: str = "") -> dict[str, torch.Tensor]:
+    """A state_dict file loaded with weights_only=True on the CPU.
 
+    CheckpointError (naming `path`, then `hint`) when the file is truncated, random bytes, a
+    pickle of something other than tensors, or not a dict of tensors.
+    """
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # torch raises many types here; its texts suggest unsafe loading
+        raise CheckpointError(f"{path} is corrupt or truncated: not a loadable state_dict "
+                              f"({type(err).__name__}){hint}") from None
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        raise CheckpointError(f"{path} holds a {type(state).__name__}, not a state_dict of tensors{hint}")
+    return state
 
-def _atomic_write(path: Path, write) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    write(tmp)
-    os.replace(tmp, path)
 
 
 def save_checkpoint(directory: str | Path, model: StereoPoseNet, train_info: dict | None = None) -> Path:
@@ -36,10 +44,10 @@ def save_checkpoint(directory: str | Path, model: StereoPoseNet, train_info: dic
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
-    _atomic_write(directory / MODEL_FILE, lambda p: torch.save(state, p))
-    _atomic_write(directory / CONFIG_FILE, lambda p: p.write_text(model.config.to_json()))
+    atomic_write(directory / MODEL_FILE, lambda p: torch.save(state, p))
+    atomic_write(directory / CONFIG_FILE, lambda p: p.write_text(model.config.to_json()))
     if train_info is not None:
-        _atomic_write(directory / TRAIN_FILE, lambda p: p.write_text(json.dumps(train_info, indent=2)))
+        atomic_write(directory / TRAIN_FILE, lambda p: p.write_text(json.dumps(train_info, indent=2)))
     return directory
 
 
@@ -62,7 +70,7 @@ def load_state_dict(directory: str | Path) -> dict[str, torch.Tensor]:
     path = directory / MODEL_FILE
     if not path.is_file():
         raise CheckpointError(f"no {MODEL_FILE} in checkpoint directory {directory}")
-    return torch.load(path, map_location="cpu", weights_only=True)
+    return load_weights(path)
 
 
 def load_model(directory: str | Path, device: str | torch.device = "cpu") -> StereoPoseNet:
@@ -91,7 +99,7 @@ def save_resume_state(directory: str | Path, state: dict) -> Path:
     """Write the training state (optimizer, scheduler, step, ...) for --resume."""
     path = Path(directory) / RESUME_FILE
     path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write(path, lambda p: torch.save(state, p))
+    atomic_write(path, lambda p: torch.save(state, p))
     return path
 
 
@@ -100,4 +108,8 @@ def load_resume_state(directory: str | Path) -> dict:
     path = Path(directory) / RESUME_FILE
     if not path.is_file():
         raise CheckpointError(f"cannot resume: no training state at {path}")
-    return torch.load(path, map_location="cpu", weights_only=True)
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # a state cut short by a kill mid-write of an older version, or foreign bytes
+        raise CheckpointError(f"cannot resume: {path} is corrupt or truncated ({type(err).__name__}); "
+                              "delete it to start over") from None

@@ -1,3 +1,4 @@
+import numpy as np
 from scipy.spatial import ConvexHull
 
 from assets import VhacdParams, collision_mesh, make_asset
@@ -23,3 +24,17 @@ def test_cache_key_depends_on_instance_and_parameters():
     assert cache_key(a, VhacdParams()) != cache_key(b, VhacdParams())
     assert cache_key(a, VhacdParams()) != cache_key(a, VhacdParams(resolution=50_000))
     assert cache_key(a, VhacdParams()) == cache_key(a, VhacdParams())
+
+
+def test_meshes_above_the_face_budget_are_decimated_for_vhacd():
+    import trimesh
+
+    from assets.collision import decimated
+
+    sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.04)  # 20480 faces
+    vertices, faces = decimated(sphere.vertices, sphere.faces, 2000)
+    assert len(faces) <= 2000 and faces.max() < len(vertices)
+    assert np.allclose(vertices.min(0), sphere.vertices.min(0), atol=2e-3)
+    assert np.allclose(vertices.max(0), sphere.vertices.max(0), atol=2e-3)
+    same_v, same_f = decimated(sphere.vertices, sphere.faces, len(sphere.faces))
+    assert same_f is sphere.faces and same_v is sphere.vertices

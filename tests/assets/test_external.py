@@ -59,3 +59,18 @@ def test_bad_files_raise_clear_errors(tmp_path):
     trimesh.Trimesh([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]], [[0, 1, 2]]).export(flat)
     with pytest.raises(MeshFileError, match="(degenerate|not watertight)"):
         load_mesh_asset(flat, "cup")
+
+
+def test_nan_vertices_and_non_positive_scales_are_named(tmp_path):
+    nan = tmp_path / "nan.obj"
+    box = trimesh.creation.box((0.05, 0.1, 0.05))
+    lines = [f"v {x} {y} {z}" for x, y, z in box.vertices] + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in box.faces]
+    lines[3] = "v nan 0.05 0.025"
+    nan.write_text("\n".join(lines) + "\n")
+    with pytest.raises(MeshFileError, match="non-finite"):
+        load_mesh_asset(nan, "cup")
+    good = tmp_path / "box.stl"
+    box.export(good)
+    for scale in (-1.0, 0.0, float("nan")):
+        with pytest.raises(ValueError, match="scale must be a positive finite number"):
+            load_mesh_asset(good, "cup", scale=scale)

@@ -42,7 +42,7 @@ def test_observation_contents_and_ground_truth_in_info_only():
     assert [int(c) for c in obs["category"][:2]] == [("bottle", "cup", "mug").index(o["category"]) for o in info["objects"]]
     assert set(np.unique(obs["instance_mask"])) <= {0, *slots}
     assert info["maps"]["left_front"].shape == (72, 96, 3)
-    assert float(obs["baseline"]) == pytest.approx(0.12)
+    assert obs["baseline"].shape == (1,) and float(obs["baseline"][0]) == pytest.approx(0.12)
     o = info["objects"][0]
     assert o["R"].shape == (3, 3) and o["t"].shape == (3,) and o["t"][2] > 0
     env.close()

@@ -50,8 +50,42 @@ def test_registry_resolves_names_and_factory_strings_and_rejects_unknown_ones():
         make_estimator("nope")
     with pytest.raises(ValueError, match="has no attribute"):
         make_estimator("perception.oracle:Missing")
-    with pytest.raises(TypeError, match="not a PoseEstimator"):
+    with pytest.raises(TypeError, match="not an estimator"):
         make_estimator("numpy:zeros", shape=3)
+
+
+class _Structural:
+    """An estimator by shape only: no PoseEstimator base class."""
+
+    name = "structural"
+
+    def estimate(self, obs):
+        return []
+
+
+class _Nameless(_Structural):
+    name = ""
+
+
+def test_registry_accepts_structural_estimators_and_rejects_nameless_ones():
+    estimator = make_estimator("tests.perception.test_api:_Structural")
+    assert estimator.name == "structural" and not isinstance(estimator, PoseEstimator)
+    with pytest.raises(TypeError, match="non-empty string"):
+        make_estimator("tests.perception.test_api:_Nameless")
+
+
+def test_observation_copy_shares_no_array_and_baseline_may_have_shape_one():
+    raw = _obs()
+    raw["baseline"] = np.array([0.12])
+    obs = Observation.from_dict(raw)
+    assert obs.baseline == 0.12
+    twin = obs.copy()
+    twin.depth[:] = 7.0
+    twin.left_rgb[:] = 1
+    assert np.all(obs.depth == 0) and np.all(obs.left_rgb == 0)
+    raw["baseline"] = np.array([0.1, 0.2])
+    with pytest.raises(ValueError, match="baseline must hold one value"):
+        Observation.from_dict(raw)
 
 
 def test_oracle_noise_has_the_exact_size():
