@@ -3,6 +3,8 @@
 `train(TrainRun(...))` writes into `run.out`: model.pt / config.json / train.json (the shipped
 checkpoint, rewritten every `checkpoint_every` steps and at the end), loss_log.jsonl,
 loss_curve.png, and resume/state.pt (optimizer and progress; not meant to be committed).
+With `max_seconds` the run also ends, checkpointed, once that much wall time has passed
+(train.json: "stop_reason": "time limit", "finished": false; --resume continues it).
 """
 from __future__ import annotations
 
@@ -42,6 +44,9 @@ class TrainRun:
     resume: bool = False
     progress: bool = True
     command: str = ""
+    max_seconds: float | None = None
+    """Wall-clock limit of this invocation (s): the run ends, logged and checkpointed, after the step
+    during which it passes; None = no limit."""
 
 
 def learning_rate(step: int, total_steps: int, train: TrainConfig) -> float:
@@ -110,6 +115,7 @@ def train(run: TrainRun) -> dict:
             "torch": torch.__version__, "parameters": count_parameters(model), "total_steps": run.steps}
     running, recent = RunningMeans(), deque(maxlen=max(50, t.log_every))
     last_val: dict | None = None
+    stop_reason = "interrupted"
     start = time.perf_counter()
 
     def record(finished: bool) -> dict:
@@ -117,7 +123,8 @@ def train(run: TrainRun) -> dict:
         final = {k: sum(r[k] for r in recent) / len(recent) for k in recent[0]} if recent else {}
         return {**info, "steps": step, "samples_seen": samples_seen,
                 "epochs": samples_seen / dataset.manifest.samples, "wall_time_s": elapsed,
-                "final_losses": final, "final_val": last_val, "finished": finished}
+                "final_losses": final, "final_val": last_val, "finished": finished,
+                "stop_reason": "steps" if finished else stop_reason}
 
     def checkpoint(finished: bool) -> dict:
         rec = record(finished)
@@ -151,7 +158,8 @@ def train(run: TrainRun) -> dict:
             running.add(scalars)
             recent.append(scalars)
             bar.update(1)
-            if step % t.log_every == 0 or step == run.steps:
+            out_of_time = run.max_seconds is not None and time.perf_counter() - start >= run.max_seconds
+            if step % t.log_every == 0 or step == run.steps or out_of_time:
                 means = running.means()
                 running.reset()
                 append_log(run.out / LOG_FILE, {"kind": "train", "step": step, "lr": lr,
@@ -162,6 +170,9 @@ def train(run: TrainRun) -> dict:
             if run.val_data and (step % t.val_every == 0 or step == run.steps):
                 last_val = _validation(model, loss_fn, run)
                 append_log(run.out / LOG_FILE, {"kind": "val", "step": step, **last_val})
+            if out_of_time and step < run.steps:
+                stop_reason = "time limit"
+                break
             if step % t.checkpoint_every == 0 and step < run.steps:
                 checkpoint(False)
     except KeyboardInterrupt:
@@ -169,4 +180,4 @@ def train(run: TrainRun) -> dict:
         bar.close()
         raise
     bar.close()
-    return checkpoint(True)
+    return checkpoint(step >= run.steps)

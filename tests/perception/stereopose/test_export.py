@@ -1,0 +1,47 @@
+"""The int8 checkpoint export: a quarter of the bytes, weights back within half a step, same outputs."""
+import pytest
+import torch
+
+from perception.stereopose.config import get_config
+from perception.stereopose.data import ShardDataset, collate
+from perception.stereopose.export import (MARKER, is_packed, pack_int8, quantize_per_channel, state_bytes,
+                                          unpack_state_dict)
+from perception.stereopose.model import StereoPoseNet
+from tests.perception.stereopose.conftest import tiny_config
+
+
+def test_per_channel_quantization_is_within_half_a_step():
+    w = torch.randn(6, 4, 3, 3) * torch.tensor([1e-3, 0.1, 1.0, 10.0, 0.0, 2.0]).view(6, 1, 1, 1)
+    q, scale = quantize_per_channel(w)
+    assert q.dtype == torch.int8 and scale.shape == (6,) and int(q.abs().max()) == 127
+    back = q.float() * scale.view(6, 1, 1, 1)
+    assert torch.all((back - w).abs() <= scale.view(6, 1, 1, 1) / 2 + 1e-12)
+    assert torch.equal(back[4], torch.zeros_like(back[4]))  # an all-zero channel stays zero
+
+
+def test_packed_state_dict_round_trips_and_keeps_the_network_outputs(shard_dir, tmp_path):
+    torch.manual_seed(0)
+    config = tiny_config("model.backbone_width=16")
+    net = StereoPoseNet(config).eval()
+    state = net.state_dict()
+    packed = pack_int8(state)
+    assert is_packed(packed) and not is_packed(state)
+    assert state_bytes(packed) < 0.4 * state_bytes(state)
+    torch.save(packed, tmp_path / "model.pt")
+    loaded = unpack_state_dict(torch.load(tmp_path / "model.pt", weights_only=True))
+    assert set(loaded) == set(state) and MARKER not in loaded
+    assert all(loaded[k].dtype == v.dtype and loaded[k].shape == v.shape for k, v in state.items())
+    assert unpack_state_dict(state) is state  # an ordinary state_dict passes through
+    copy = StereoPoseNet(config).eval()
+    copy.load_state_dict(loaded)
+    batch = collate(list(ShardDataset(shard_dir, config, seed=0, max_samples=2)))
+    with torch.no_grad():
+        a, b = net.forward_batch(batch), copy.forward_batch(batch)
+    assert (a["left_front"] - b["left_front"]).abs().max() < 0.05
+    with pytest.raises(ValueError, match="already packed"):
+        pack_int8(packed)
+
+
+def test_paper_config_export_fits_the_checkpoint_limit():
+    state = StereoPoseNet(get_config("paper")).state_dict()
+    assert state_bytes(state) > 25e6 > state_bytes(pack_int8(state))
