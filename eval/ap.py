@@ -1,16 +1,26 @@
 """Average precision over records (DESIGN §8): VOC all-point AP, thresholds and curves.
 
-Each record pairs one ground truth with at most one prediction (the benchmark assigns them by
-slot), so matching is per record: records with a prediction are ranked by score, descending,
-ties keeping record order (a stable sort); at a threshold a ranked record is a true positive if
-it has a ground truth and meets the threshold, and a false positive otherwise (a spurious
-prediction, `gt` null, is always one). Recall divides by the number of records with a ground
-truth, so misses (`pred` null) lower recall: every ground truth counts, unlike the NOCS code,
-which drops pairs below IoU 0.1 before pose matching.
+Under the default protocol (`all`, `eval.score`) each record pairs one ground truth with at most
+one prediction (the benchmark assigns them by slot), so matching is per record: at a threshold a
+record with a prediction is a true positive if it has a ground truth and meets the threshold,
+and a false positive otherwise (a spurious prediction, `gt` null, is always one). Recall divides
+by the number of records with a ground truth, so misses (`pred` null) lower recall: every
+ground truth counts, unlike the NOCS code, which drops pairs below IoU 0.1 before pose matching
+(that rule is `eval.nocs_protocol`).
+
+Ranking: predictions by score, descending; predictions with the same score form one block that
+enters the precision-recall curve at once (precision and recall are taken only after a whole
+block), so AP does not depend on the order of tied records.
+
+Thresholds compare with a tolerance of `TOLERANCE` (`meets`, `within`, `exceeds`): an error of
+exactly 5° is within 5° even when its floating-point value is 5.000000000001.
 """
 from __future__ import annotations
 
 import numpy as np
+
+TOLERANCE = 1e-9
+"""Absolute tolerance of every threshold comparison (degrees, cm, IoU)."""
 
 IOU_THRESHOLDS = np.round(np.arange(0, 101) / 100, 2)
 """IoU curve thresholds 0–1 in steps of 0.01."""
@@ -27,14 +37,32 @@ POSE_COLUMNS = {"5deg2cm": (5, 2), "5deg5cm": (5, 5), "10deg2cm": (10, 2), "10de
 """AP column -> (degrees, cm); a true positive has rotation error ≤ degrees and translation ≤ cm."""
 
 
-def average_precision(scores, tp, n_gt: int):
-    """VOC all-point AP (a fraction) of ranked predictions.
+def meets(values, threshold):
+    """values ≥ threshold, up to `TOLERANCE` (an IoU "at least" test); NaN gives False. Broadcasts."""
+    return np.asarray(values, float) >= np.asarray(threshold, float) - TOLERANCE
 
-    `scores` (N,): the records that have a prediction, in record order; `tp`: (N,) booleans, or
-    (T, N) with one row per threshold; `n_gt`: the number of ground truths, misses included.
+
+def within(values, threshold):
+    """values ≤ threshold, up to `TOLERANCE` (an error "at most" test); NaN gives False. Broadcasts."""
+    return np.asarray(values, float) <= np.asarray(threshold, float) + TOLERANCE
+
+
+def exceeds(values, threshold):
+    """values > threshold by more than `TOLERANCE` (the NOCS code's strict IoU test); NaN gives
+    False. Broadcasts."""
+    return np.asarray(values, float) > np.asarray(threshold, float) + TOLERANCE
+
+
+def average_precision(scores, tp, n_gt: int):
+    """VOC all-point AP (a fraction) of ranked predictions, tied scores as one block.
+
+    `scores` (N,): one per prediction, any order; `tp`: (N,) booleans, or (T, N) with one row per
+    threshold; `n_gt`: the number of ground truths, misses included. The curve has one point
+    per distinct score: precision and recall of all predictions scoring at least that much.
     Precision is made monotone (running max from the right) and AP = Σ Δrecall · precision.
-    Returns a float for 1-d `tp`, a (T,) array for 2-d; NaN where `n_gt` is 0 (AP is undefined
-    without ground truth)."""
+    Permuting `scores` and the columns of `tp` alike leaves AP unchanged. Returns a float for
+    1-d `tp`, a (T,) array for 2-d; NaN where `n_gt` is 0 (AP is undefined without ground
+    truth)."""
     tp = np.asarray(tp, bool)
     rows = np.atleast_2d(tp)
     scores = np.asarray(scores, float).reshape(-1)
@@ -48,11 +76,13 @@ def average_precision(scores, tp, n_gt: int):
         if np.sum(rows, axis=1).max() > n_gt:
             raise ValueError(f"more true positives than the {n_gt} ground truths")
         order = np.argsort(-scores, kind="stable")
-        ctp = np.cumsum(rows[:, order], axis=1)
-        precision = ctp / np.arange(1, len(scores) + 1)
+        ranked = scores[order]
+        block_end = np.flatnonzero(np.r_[ranked[1:] != ranked[:-1], True])  # last rank of each block
+        ctp = np.cumsum(rows[:, order], axis=1)[:, block_end]
+        precision = ctp / (block_end + 1)
         envelope = np.maximum.accumulate(precision[:, ::-1], axis=1)[:, ::-1]
-        # recall grows by 1/n_gt at each true positive: AP = Σ_TP envelope / n_gt (exact for AP = 1)
-        out = np.sum(np.where(rows[:, order], envelope, 0.0), axis=1) / n_gt
+        gained = np.diff(ctp, axis=1, prepend=0)  # true positives entering with each block
+        out = np.sum(gained * envelope, axis=1) / n_gt  # Δrecall = gained / n_gt; exact for AP = 1
     return float(out[0]) if tp.ndim == 1 else out
 
 

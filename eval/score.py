@@ -1,12 +1,20 @@
-"""Turn a records file into metrics: `python -m eval.score RECORDS.jsonl [--out DIR]`.
+"""Turn a records file into metrics: `python -m eval.score RECORDS.jsonl [--out DIR] [--protocol nocs]`.
 
 Prints, per category split (the paper's Table I: bottle, bottle+cup, mug) and overall, one row
 per estimator; with `--out` writes `metrics.json`, `table.md`, `curves.json` and NOCS-style AP
-curves (`curves_<estimator>.png`, `curves_mean.png`).
+curves (`curves_<estimator>.png`, `curves_mean.png`; not with `--no-plots`).
+
+Protocols (DESIGN §8), always labelled in the outputs: `all` (the default: every ground truth
+and every prediction counts, each record's prediction is judged against its own ground truth;
+`eval.ap`) and `nocs` (the NOCS evaluation code's rule: greedy matching to any same-category
+object of the scene, pose AP only over pairs matched at 3D IoU > 0.1; `eval.nocs_protocol`),
+so that figures can be set beside published NOCS / SPD / SGPA / StereoPose tables. Only the AP
+columns and curves depend on the protocol.
 
 metrics.json (DESIGN §8) is
 
-    {"splits":   {SPLIT: {ESTIMATOR: {COLUMN: value}}},
+    {"protocol": "all" or "nocs",
+     "splits":   {SPLIT: {ESTIMATOR: {COLUMN: value}}},
      "per_category": {CATEGORY: {ESTIMATOR: {COLUMN: value}}},
      "latency":  {SPLIT: {ESTIMATOR: {"n", "mean_s", "median_s"}}},
      "paired":   {"reference": NAME, "estimators": {ESTIMATOR: {...}}}   (only with a reference)}
@@ -24,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -34,8 +43,9 @@ import numpy as np
 
 from assets.categories import CATEGORIES
 from eval.ap import (CM_THRESHOLDS, DEGREE_THRESHOLDS, IOU_COLUMNS, IOU_THRESHOLDS, POSE_COLUMNS,
-                     average_precision, mean_ap)
+                     average_precision, mean_ap, meets, within)
 from eval.iou import iou_3d, iou_oriented
+from eval.nocs_protocol import PairTable, group_pairs, nocs_category_aps
 from eval.records import read_records
 from eval.rotation import is_symmetric, rotation_error_deg, translation_error_cm
 from eval.stats import mcnemar_exact, paired_bootstrap, wilson_interval
@@ -47,6 +57,8 @@ SPLITS: dict[str, tuple[str, ...]] = {"bottle": ("bottle",), "bottle_cup": ("bot
 AP_COLUMNS = list(IOU_COLUMNS) + list(POSE_COLUMNS)
 COLUMNS = AP_COLUMNS + ["rot_err_deg", "trans_err_cm", "n_gt", "n_pred", "grasp"]
 DEFAULT_REFERENCE = "stereopose"
+PROTOCOLS = ("all", "nocs")
+"""Scoring protocols; the first is the default."""
 
 
 @dataclass
@@ -70,6 +82,11 @@ class ErrorTable:
     """1 success, 0 failure, −1 no grasp recorded."""
     latency: np.ndarray
     """seconds; NaN when not measured."""
+    pairs: PairTable | None = None
+    """every same-scene (ground truth, prediction) pair of an estimator and category: the NOCS
+    protocol's candidates (None unless `evaluate(..., pairs=True)`, as is `key`)."""
+    key: np.ndarray | None = None
+    """ints: the rank of each record's content (scene, object, poses), an order-free tiebreak."""
 
 
 def _stack(records, key, field, shape):
@@ -80,9 +97,9 @@ def _stack(records, key, field, shape):
     return out
 
 
-def evaluate(records: list[dict], workers: int = 1) -> ErrorTable:
+def evaluate(records: list[dict], workers: int = 1, pairs: bool = False) -> ErrorTable:
     """Errors of validated records (see `eval.records`); `workers` > 1 computes oIoU in that
-    many processes."""
+    many processes; `pairs` also computes the errors of every same-scene pair (`PairTable`)."""
     n = len(records)
     has_gt = np.array([r["gt"] is not None for r in records], bool)
     has_pred = np.array([r["pred"] is not None for r in records], bool)
@@ -94,8 +111,19 @@ def evaluate(records: list[dict], workers: int = 1) -> ErrorTable:
     sym = is_symmetric(category[both], handle[both]) if len(both) else np.zeros(0, bool)
     full = lambda values: _scatter(n, both, values)
     args = (Rg[both], tg[both], eg[both], Rp[both], tp[both], ep[both])
+    estimator = np.array([r["estimator"] for r in records], dtype=str)
+    pair_table = None
+    if pairs:
+        group = np.array([f"{e}\0{c}\0{r['scene']}" for e, c, r in zip(estimator, category, records)], dtype=str)
+        g, p = group_pairs(group, has_gt, has_pred)
+        pair_sym = is_symmetric(category[g], handle[g]) if len(g) else np.zeros(0, bool)
+        pair_args = (Rg[g], tg[g], eg[g], Rp[p], tp[p], ep[p])
+        pair_table = PairTable(gt=g, pred=p, iou3d=iou_3d(*pair_args, symmetric=pair_sym),
+                               oiou=iou_oriented(*pair_args, symmetric=pair_sym, workers=workers),
+                               rot_err=rotation_error_deg(Rg[g], Rp[p], pair_sym),
+                               trans_err=translation_error_cm(tg[g], tp[p]))
     return ErrorTable(
-        estimator=np.array([r["estimator"] for r in records], dtype=str),
+        estimator=estimator,
         category=category,
         trial=[(r["scene"], r["object"]) for r in records],
         has_gt=has_gt, has_pred=has_pred,
@@ -106,7 +134,19 @@ def evaluate(records: list[dict], workers: int = 1) -> ErrorTable:
         oiou=full(iou_oriented(*args, symmetric=sym, workers=workers)),
         grasp=np.array([-1 if r["grasp"] is None else int(r["grasp"]["success"]) for r in records], np.int8),
         latency=np.array([np.nan if r["latency_s"] is None else r["latency_s"] for r in records], float),
+        pairs=pair_table,
+        key=_content_rank(records) if pairs else None,
     )
+
+
+def _content_rank(records: list[dict]) -> np.ndarray:
+    """(N,) ints: each record's rank among the records sorted by their content, so that a tie
+    broken by it does not depend on the records' order (identical records tie harmlessly)."""
+    keys = [json.dumps([str(r["scene"]), str(r["object"]), r["estimator"], r["gt"], r["pred"]], sort_keys=True)
+            for r in records]
+    rank = np.empty(len(keys), int)
+    rank[np.argsort(np.array(keys, dtype=str), kind="stable")] = np.arange(len(keys))
+    return rank
 
 
 def _scatter(n, idx, values):
@@ -117,22 +157,28 @@ def _scatter(n, idx, values):
 
 def _true_positives(table: ErrorTable, rows: np.ndarray) -> dict[str, np.ndarray]:
     """Per AP column and curve, (T, len(rows)) booleans for the ranked records `rows` (with a
-    prediction). NaN errors (spurious predictions) compare false: always false positives."""
+    prediction). NaN errors (spurious predictions) compare false: always false positives.
+    Thresholds compare with `eval.ap`'s tolerance."""
     with np.errstate(invalid="ignore"):
         iou3d, oiou = table.iou3d[rows], table.oiou[rows]
         rot, trans = table.rot_err[rows], table.trans_err[rows]
-        out = {col: ((iou3d if kind == "iou3d" else oiou) >= thr)[None] for col, (kind, thr) in IOU_COLUMNS.items()}
-        out.update({col: ((rot <= deg) & (trans <= cm))[None] for col, (deg, cm) in POSE_COLUMNS.items()})
-        out["curve_iou3d"] = iou3d[None] >= IOU_THRESHOLDS[:, None]
-        out["curve_oiou"] = oiou[None] >= IOU_THRESHOLDS[:, None]
-        out["curve_rotation"] = rot[None] <= DEGREE_THRESHOLDS[:, None]     # translation unconstrained
-        out["curve_translation"] = trans[None] <= CM_THRESHOLDS[:, None]    # rotation unconstrained
+        out = {col: meets(iou3d if kind == "iou3d" else oiou, thr)[None] for col, (kind, thr) in IOU_COLUMNS.items()}
+        out.update({col: (within(rot, deg) & within(trans, cm))[None] for col, (deg, cm) in POSE_COLUMNS.items()})
+        out["curve_iou3d"] = meets(iou3d[None], IOU_THRESHOLDS[:, None])
+        out["curve_oiou"] = meets(oiou[None], IOU_THRESHOLDS[:, None])
+        out["curve_rotation"] = within(rot[None], DEGREE_THRESHOLDS[:, None])     # translation unconstrained
+        out["curve_translation"] = within(trans[None], CM_THRESHOLDS[:, None])    # rotation unconstrained
     return out
 
 
-def category_aps(table: ErrorTable, estimator: str, category: str) -> tuple[dict, dict]:
-    """(AP fractions per column, AP curves) of one estimator and category; NaN without ground truth."""
+def category_aps(table: ErrorTable, estimator: str, category: str, protocol: str = "all") -> tuple[dict, dict]:
+    """(AP fractions per column, AP curves) of one estimator and category under `protocol`;
+    NaN without ground truth. `nocs` needs a table evaluated with `pairs=True`."""
     sel = (table.estimator == estimator) & (table.category == category)
+    if protocol == "nocs":
+        if table.pairs is None:
+            raise ValueError("the nocs protocol needs evaluate(records, pairs=True)")
+        return nocs_category_aps(table.pairs, table.score, sel & table.has_gt, sel & table.has_pred, table.key)
     n_gt = int(np.sum(sel & table.has_gt))
     rows = np.flatnonzero(sel & table.has_pred)
     aps, curves = {}, {}
@@ -169,11 +215,16 @@ def _grasp(outcomes: np.ndarray) -> dict | None:
     return {"n": n, "success_rate": k / n, "ci_low": lo, "ci_high": hi}
 
 
+def _mean(values: np.ndarray) -> float:
+    """Correctly rounded mean (math.fsum): the same whatever the record order; NaN when empty."""
+    return math.fsum(values.tolist()) / len(values) if len(values) else float("nan")
+
+
 def _row(table: ErrorTable, sel: np.ndarray, aps_by_cat: dict) -> dict:
     row = {col: 100.0 * mean_ap({c: a[col] for c, a in aps_by_cat.items()}) for col in AP_COLUMNS}
     both = sel & table.has_gt & table.has_pred
-    row["rot_err_deg"] = float(np.mean(table.rot_err[both])) if both.any() else float("nan")
-    row["trans_err_cm"] = float(np.mean(table.trans_err[both])) if both.any() else float("nan")
+    row["rot_err_deg"] = _mean(table.rot_err[both])
+    row["trans_err_cm"] = _mean(table.trans_err[both])
     row["n_gt"] = int(np.sum(sel & table.has_gt))
     row["n_pred"] = int(np.sum(sel & table.has_pred))
     grasp = _grasp(table.grasp[sel])
@@ -184,7 +235,7 @@ def _row(table: ErrorTable, sel: np.ndarray, aps_by_cat: dict) -> dict:
 
 def _latency(values: np.ndarray) -> dict:
     v = values[np.isfinite(values)]
-    return {"n": int(len(v)), "mean_s": float(np.mean(v)) if len(v) else float("nan"),
+    return {"n": int(len(v)), "mean_s": _mean(v),
             "median_s": float(np.median(v)) if len(v) else float("nan")}
 
 
@@ -219,20 +270,23 @@ class Scores:
     table: ErrorTable
 
 
-def score(records: list[dict], reference: str | None = None, workers: int = 1) -> Scores:
+def score(records: list[dict], reference: str | None = None, workers: int = 1, protocol: str = "all") -> Scores:
     """Score validated records. `reference`: the estimator the others are compared with on grasp
-    success (paired); default `stereopose` when present, else no comparison."""
-    table = evaluate(records, workers=workers)
+    success (paired); default `stereopose` when present, else no comparison. `protocol`: one of
+    `PROTOCOLS` (see the module docstring)."""
+    if protocol not in PROTOCOLS:
+        raise ValueError(f"unknown protocol {protocol!r}; expected one of {', '.join(PROTOCOLS)}")
+    table = evaluate(records, workers=workers, pairs=protocol == "nocs")
     estimators = list(dict.fromkeys(table.estimator.tolist()))
     cats_present = [c for c in CATEGORIES if np.any(table.category == c)]
     per_cat_aps, curves = {}, {}
     for est in estimators:
         curves[est] = {}
         for c in cats_present:
-            per_cat_aps[est, c], cv = category_aps(table, est, c)
+            per_cat_aps[est, c], cv = category_aps(table, est, c, protocol)
             if np.any((table.estimator == est) & (table.category == c) & table.has_gt):
                 curves[est][c] = {k: 100.0 * v for k, v in cv.items()}
-    metrics: dict = {"splits": {}, "per_category": {}, "latency": {}}
+    metrics: dict = {"protocol": protocol, "splits": {}, "per_category": {}, "latency": {}}
     groups = [("splits", s, cats) for s, cats in SPLITS.items()] + [("per_category", c, (c,)) for c in cats_present]
     for key, name, cats in groups:
         in_split = np.isin(table.category, cats)
@@ -257,17 +311,19 @@ def score(records: list[dict], reference: str | None = None, workers: int = 1) -
         metrics["paired"] = {"reference": reference, "trials": "records with a ground truth and a grasp, "
                              "matched by (scene, object)",
                              "estimators": {e: paired_grasp(table, reference, e) for e in estimators if e != reference}}
-    curves = {"thresholds": {"iou": IOU_THRESHOLDS, "degrees": DEGREE_THRESHOLDS, "cm": CM_THRESHOLDS},
+    curves = {"protocol": protocol,
+              "thresholds": {"iou": IOU_THRESHOLDS, "degrees": DEGREE_THRESHOLDS, "cm": CM_THRESHOLDS},
               "estimators": curves}
     return Scores(_clean(metrics), _clean(curves), table)
 
 
-def score_records(records: list[dict], reference: str | None = None, workers: int = 1) -> dict:
+def score_records(records: list[dict], reference: str | None = None, workers: int = 1,
+                  protocol: str = "all") -> dict:
     """The metrics.json dictionary of validated records (see the module docstring).
 
     `workers` > 1 starts that many processes for oIoU on large inputs ("spawn": a calling
     script needs the usual `if __name__ == "__main__":` guard)."""
-    return score(records, reference=reference, workers=workers).metrics
+    return score(records, reference=reference, workers=workers, protocol=protocol).metrics
 
 
 def default_workers(cap: int = 8) -> int:
@@ -279,16 +335,20 @@ def default_workers(cap: int = 8) -> int:
     return max(1, min(cap, n))
 
 
-def write_outputs(scores: Scores, out: str | os.PathLike) -> list[Path]:
-    """Write metrics.json, table.md, curves.json and the curve PNGs to `out`; returns the paths."""
-    from eval.plots import plot_curves, plot_mean_curves  # matplotlib only when plotting
-
+def write_outputs(scores: Scores, out: str | os.PathLike, plots: bool = True) -> list[Path]:
+    """Write metrics.json, table.md, curves.json and (with `plots`) the curve PNGs to `out`;
+    returns the paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "metrics.json", out / "table.md", out / "curves.json"]
     paths[0].write_text(json.dumps(scores.metrics, indent=1, allow_nan=False) + "\n")
-    paths[1].write_text("# Pose and grasp metrics\n\n" + report(scores.metrics, markdown=True))
+    paths[1].write_text(f"# Pose and grasp metrics (protocol `{scores.metrics['protocol']}`)\n\n"
+                        + report(scores.metrics, markdown=True))
     paths[2].write_text(json.dumps(scores.curves, allow_nan=False) + "\n")
+    if not plots:
+        return paths
+    from eval.plots import plot_curves, plot_mean_curves  # matplotlib only when plotting
+
     for est, per_cat in scores.curves["estimators"].items():
         if per_cat:
             paths.append(plot_curves(per_cat, scores.curves["thresholds"], out / f"curves_{_safe(est)}.png", est))
@@ -307,6 +367,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--reference", help="estimator to compare grasp success against "
                         f"(default: {DEFAULT_REFERENCE} when present)")
     parser.add_argument("--workers", type=int, default=None, help="processes for oIoU (default: the CPUs available)")
+    parser.add_argument("--protocol", default=PROTOCOLS[0], choices=PROTOCOLS,
+                        help="all: every ground truth and prediction counts (default); nocs: the NOCS "
+                        "evaluation code's matching, pose AP over pairs matched at 3D IoU > 0.1")
+    parser.add_argument("--no-plots", action="store_true", help="with --out: skip the curve PNGs")
     parser.add_argument("--markdown", action="store_true", help="print markdown tables")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
@@ -317,7 +381,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     t_read = time.perf_counter() - t0
     try:
-        scores = score(records, reference=args.reference, workers=args.workers or default_workers())
+        scores = score(records, reference=args.reference, workers=args.workers or default_workers(),
+                       protocol=args.protocol)
     except ValueError as e:  # an unknown --reference
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -325,7 +390,7 @@ def main(argv: list[str] | None = None) -> int:
     print(report(scores.metrics, markdown=args.markdown), end="")
     print(f"\n{len(records)} records from {args.records}: read {t_read:.1f} s, scored {t_score:.1f} s")
     if args.out:
-        paths = write_outputs(scores, args.out)
+        paths = write_outputs(scores, args.out, plots=not args.no_plots)
         print("wrote " + ", ".join(str(p) for p in paths))
     return 0
 

@@ -5,29 +5,21 @@ physics state), so they test the difference in success while discounting trial d
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from scipy.special import ndtri
-from scipy.stats import binom
+from scipy.stats import binom, binomtest
 
 
 def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval (no continuity correction) of k successes in n trials.
-
-    The same numbers as `scipy.stats.binomtest(k, n).proportion_ci(confidence, "wilson")`.
-    Returns (nan, nan) for n = 0."""
+    """Wilson score interval (no continuity correction) of k successes in n trials: scipy's
+    `binomtest(k, n).proportion_ci(confidence, method="wilson")`, with the bounds exactly 0 at
+    k = 0 and exactly 1 at k = n. Returns (nan, nan) for n = 0."""
     if not 0 <= k <= n:
         raise ValueError(f"need 0 <= k <= n, got k={k}, n={n}")
     if n == 0:
         return float("nan"), float("nan")
-    z = float(ndtri(0.5 + confidence / 2))
-    p = k / n
-    denom = 2 * (n + z * z)
-    centre = (2 * n * p + z * z) / denom
-    half = z * math.sqrt(z * z + 4 * n * p * (1 - p)) / denom
-    low = 0.0 if k == 0 else max(0.0, centre - half)  # exact bounds at the ends, not 1 - 1e-16
-    high = 1.0 if k == n else min(1.0, centre + half)
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    low = 0.0 if k == 0 else max(0.0, float(ci.low))  # exact at the ends (charts draw |rate - bound|)
+    high = 1.0 if k == n else min(1.0, float(ci.high))
     return low, high
 
 

@@ -5,6 +5,17 @@ import math
 
 SPLIT_TITLES = {"bottle": "Bottle", "bottle_cup": "Bottle and Cup", "mug": "Mug", "all": "All categories"}
 
+PROTOCOL_NOTES = {
+    "all": "protocol `all`: every ground truth and every prediction counts; each record's prediction "
+           "is judged against its own ground truth (misses lower recall, spurious predictions are false "
+           "positives)",
+    "nocs": "protocol `nocs`: the NOCS evaluation code's rule; predictions, by descending score, match "
+            "any same-category object of their scene greedily; pose columns count only the pairs matched "
+            "at 3D IoU > 0.1 (a wild prediction and the object it missed leave them), so they can be set "
+            "beside published NOCS/SPD/SGPA/StereoPose tables",
+}
+"""How each scoring protocol counts (eval.score), printed under every report."""
+
 POSE_HEADERS = [("3D25", "3D25"), ("3D50", "3D50"), ("10deg5cm", "10°5cm"), ("10deg10cm", "10°10cm"),
                 ("3D75", "3D75"), ("5deg2cm", "5°2cm"), ("5deg5cm", "5°5cm"), ("10deg2cm", "10°2cm"),
                 ("oIoU25", "oIoU25"), ("oIoU50", "oIoU50"), ("rot_err_deg", "rot°"), ("trans_err_cm", "trans cm"),
@@ -74,8 +85,10 @@ def paired_table(paired: dict, markdown: bool = False) -> str:
 
 
 def report(metrics: dict, markdown: bool = False) -> str:
-    """All split tables (and the paired comparison, if any) as one document."""
-    parts = []
+    """All split tables (and the paired comparison, if any) as one document, labelled with the
+    scoring protocol (`metrics["protocol"]`; `all` when absent)."""
+    protocol = metrics.get("protocol", "all")
+    parts = [f"Scoring protocol: `{protocol}`" if markdown else f"Scoring protocol: {protocol}", ""]
     for split, title in SPLIT_TITLES.items():
         if split in metrics["splits"]:
             head = f"## {title} (`{split}`)" if markdown else f"{title} ({split})"
@@ -85,9 +98,9 @@ def report(metrics: dict, markdown: bool = False) -> str:
         head = f"grasp success vs {paired['reference']}, paired over identical (scene, object) trials"
         parts += [f"## {head[0].upper()}{head[1:]}" if markdown else head[0].upper() + head[1:], "",
                   paired_table(paired, markdown), ""]
-    note = ("AP columns in percent (VOC all-point; every ground truth counts). 3D = NOCS-protocol IoU "
-            "(per-axis), oIoU = exact oriented-box IoU; symmetric objects take the max over 20 rotations "
-            "about y. rot° / trans cm: mean errors over records with both a ground truth and a prediction. "
-            "Grasp: success rate with its Wilson 95 % interval.")
+    note = (f"AP columns in percent (VOC all-point, tied scores as one block; {PROTOCOL_NOTES[protocol]}). "
+            "3D = NOCS-protocol IoU (per-axis), oIoU = exact oriented-box IoU; symmetric objects take the max "
+            "over 20 rotations about y. rot° / trans cm: mean errors over records with both a ground truth and "
+            "a prediction (the same under both protocols). Grasp: success rate with its Wilson 95 % interval.")
     parts.append(("_" + note + "_") if markdown else note)
     return "\n".join(parts) + "\n"

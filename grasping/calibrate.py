@@ -20,15 +20,25 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import binomtest
 from tqdm import tqdm
 
 from assets import CATEGORIES
 from envs.physics import PhysicsWorld
 from grasping.execution import GraspExecutor
-from eval.stats import wilson_interval
 from grasping.trials import NoiseLevel, TrialSceneConfig, ground_truth, parse_noise, run_trial, sample_assets, sample_camera
 
 MAX_SCENE_DRAWS = 5
+
+
+def success_interval(successes: int, trials: int) -> tuple[float, float]:
+    """Wilson 95 % interval of a success rate (scipy's `proportion_ci(method="wilson")`, no
+    continuity correction); (nan, nan) without trials. grasping stays below eval, so it asks scipy
+    directly rather than `eval.stats`."""
+    if trials == 0:
+        return float("nan"), float("nan")
+    ci = binomtest(successes, trials).proportion_ci(confidence_level=0.95, method="wilson")
+    return float(ci.low), float(ci.high)
 
 
 def scene_seed(seed: int, category: str, trial: int) -> int:
@@ -78,7 +88,7 @@ def summarise(records: list[dict], categories: list[str], noises: list[NoiseLeve
         for noise in noises:
             rows = [r for r in records if r["category"] == category and r["noise"] == noise.label]
             wins = sum(r["success"] for r in rows)
-            low, high = wilson_interval(wins, len(rows))
+            low, high = success_interval(int(wins), len(rows))
             table[category][noise.label] = {
                 "n": len(rows), "successes": wins, "rate": wins / len(rows) if rows else 0.0,
                 "ci_low": low, "ci_high": high,

@@ -1,9 +1,14 @@
-"""The oracle: ground-truth poses, optionally perturbed by noise of an exact size."""
+"""The oracle: ground-truth poses, optionally perturbed by noise of a set size."""
 from __future__ import annotations
 
 import numpy as np
 
 from perception.api import Observation, PoseEstimate, PoseEstimator
+
+NOISE_SHORTFALL = 1e-7
+"""Relative amount by which the drawn noise stays under its named size: `oracle_5mm_5deg` is off by
+5·(1 − 1e-7) mm and degrees, strictly inside a 5 mm / 5° threshold by far more than rounding
+error (~1e-14°) or the scorer's 1e-9 comparison tolerance, and equal to the name to 7 digits."""
 
 
 def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -16,9 +21,11 @@ def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
 class OracleEstimator(PoseEstimator):
     """Returns the true pose of every object; the only estimator fed ground truth.
 
-    With noise, each estimate is rotated by exactly `rotation_noise_deg` about a random axis and
-    shifted by exactly `translation_noise_m` in a random direction (drawn from `seed` and the
-    object's true position, so the same object gets the same noise on every call).
+    With noise, each estimate is rotated by `rotation_noise_deg` about a random axis and shifted by
+    `translation_noise_m` in a random direction, both scaled by 1 − `NOISE_SHORTFALL` so that the
+    error lies strictly inside thresholds of the named size (drawn from `seed` and the object's
+    true position, so the same object gets the same noise on every call). The geodesic error
+    equals the rotation size; the symmetric (y-axis) error is at most that.
     """
 
     uses_ground_truth = True
@@ -44,10 +51,10 @@ class OracleEstimator(PoseEstimator):
             rng = self._noise_rng(t)
             if self.rotation_noise_deg > 0:
                 axis = rng.normal(size=3)
-                R = rotation_about(axis, np.deg2rad(self.rotation_noise_deg)) @ R
+                R = rotation_about(axis, np.deg2rad(self.rotation_noise_deg * (1 - NOISE_SHORTFALL))) @ R
             if self.translation_noise_m > 0:
                 step = rng.normal(size=3)
-                t = t + self.translation_noise_m * step / np.linalg.norm(step)
+                t = t + self.translation_noise_m * (1 - NOISE_SHORTFALL) * step / np.linalg.norm(step)
             estimates.append(PoseEstimate(int(gt["slot"]), gt["category"], R, t, np.asarray(gt["extents"], float)))
         return estimates
 

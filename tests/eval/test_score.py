@@ -5,10 +5,10 @@ import sys
 import numpy as np
 import pytest
 
-from eval.records import RecordWriter, make_record, read_records
+from eval.records import RecordWriter, jsonable, make_record, read_records
 from eval.rotation import rot_y
-from eval.sample_records import write_sample
-from eval.score import AP_COLUMNS, COLUMNS, SPLITS, main, score_records
+from eval.sample_records import synthesise, write_sample
+from eval.score import AP_COLUMNS, COLUMNS, PROTOCOLS, SPLITS, evaluate, main, score_records
 
 EXT = {"bottle": [0.07, 0.22, 0.07], "mug": [0.12, 0.10, 0.09]}
 
@@ -82,7 +82,7 @@ def test_curves_of_hand_built_records():
 
 def test_metrics_schema_is_exact():
     m = json.loads(json.dumps(score_records(hand_records()), allow_nan=False))
-    assert set(m) <= {"splits", "per_category", "latency", "paired"}
+    assert set(m) <= {"protocol", "splits", "per_category", "latency", "paired"} and m["protocol"] == "all"
     assert set(m["splits"]) == set(SPLITS)
     for split, rows in m["splits"].items():
         assert set(rows) == {"a", "stereopose"}
@@ -107,7 +107,7 @@ def test_absent_categories_and_no_grasps():
     assert all("grasp" not in row for row in m["splits"]["mug"].values())
     assert m["splits"]["all"] == m["splits"]["mug"]
     assert m["paired"]["estimators"]["a"]["n"] == 0
-    assert score_records([]) == {"splits": {}, "per_category": {}, "latency": {}}
+    assert score_records([]) == {"protocol": "all", "splits": {}, "per_category": {}, "latency": {}}
 
 
 def test_only_spurious_predictions_give_null_ap():
@@ -117,9 +117,52 @@ def test_only_spurious_predictions_give_null_ap():
     assert row["3D25"] is None and row["rot_err_deg"] is None and (row["n_gt"], row["n_pred"]) == (0, 1)
 
 
-def test_unknown_reference_is_an_error():
+def test_unknown_reference_or_protocol_is_an_error():
     with pytest.raises(ValueError, match="nobody"):
         score_records(hand_records(), reference="nobody")
+    with pytest.raises(ValueError, match="unknown protocol 'voc'; expected one of all, nocs"):
+        score_records(hand_records(), protocol="voc")
+
+
+def rodrigues(axis, deg):
+    k = np.asarray(axis, float) / np.linalg.norm(axis)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    a = np.radians(deg)
+    return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+
+
+@pytest.mark.parametrize("protocol", PROTOCOLS)
+def test_an_error_of_exactly_the_threshold_counts_as_within_it(protocol):
+    # a mug with its handle visible (geodesic error), turned by 5° and moved by 2 cm: both errors
+    # come out a hair above the threshold in floating point
+    gt = {"R": rot_y(0.4), "t": np.array([0.1, 0.0, 0.6]), "extents": EXT["mug"], "handle_visible": True}
+    pred = {"R": rodrigues([0.3, 1.0, 0.2], 5.0) @ gt["R"], "t": gt["t"] + [0.02, 0.0, 0.0],
+            "extents": EXT["mug"], "score": 0.7}
+    table = evaluate([make_record("s", "e", "mug", 1, gt, pred)])
+    assert table.rot_err[0] > 5.0 and table.trans_err[0] > 2.0      # rounding, not a real excess
+    row = score_records([make_record("s", "e", "mug", 1, gt, pred)], protocol=protocol)["splits"]["mug"]["e"]
+    assert row["5deg2cm"] == 100.0 and row["10deg2cm"] == 100.0
+
+
+def tied_records(seed=5):
+    """Synthetic records (several objects per scene) with scores rounded to 0.1: many ties."""
+    recs = [jsonable(r) for r in synthesise(40, seed=seed, objects=(2, 4))]
+    for r in recs:
+        if r["pred"] is not None:
+            r["pred"]["score"] = round(r["pred"]["score"], 1)
+    return recs
+
+
+@pytest.mark.parametrize("protocol", PROTOCOLS)
+def test_shuffled_records_give_identical_metrics(protocol):
+    recs = tied_records()
+    scores = [r["pred"]["score"] for r in recs if r["pred"] is not None]
+    assert len(set(scores)) < len(scores) / 10                      # the test is about ties
+    want = score_records(recs, protocol=protocol)
+    for seed in range(3):
+        shuffled = [recs[i] for i in np.random.default_rng(seed).permutation(len(recs))]
+        got = score_records(shuffled, protocol=protocol)
+        assert got["splits"] == want["splits"] and got["per_category"] == want["per_category"]
 
 
 def test_score_command_end_to_end(tmp_path, capsys):
@@ -145,6 +188,21 @@ def test_score_command_end_to_end(tmp_path, capsys):
             assert [len(c[k]) for k in ("iou3d", "oiou", "rotation", "translation")] == [101, 101, 61, 21]
     for png in ("curves_synthetic-precise.png", "curves_mean.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "Scoring protocol: all" in text and "protocol `all`" in (out / "table.md").read_text()
+
+
+def test_score_command_nocs_protocol_is_labelled(tmp_path, capsys):
+    path = tmp_path / "records.jsonl"
+    write_sample(path, n_scenes=6, seed=3)
+    out = tmp_path / "nocs"
+    assert main([str(path), "--out", str(out), "--protocol", "nocs", "--no-plots", "--workers", "1"]) == 0
+    assert "Scoring protocol: nocs" in capsys.readouterr().out
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["protocol"] == "nocs" and json.loads((out / "curves.json").read_text())["protocol"] == "nocs"
+    table = (out / "table.md").read_text()
+    assert table.startswith("# Pose and grasp metrics (protocol `nocs`)") and "3D IoU > 0.1" in table
+    assert not list(out.glob("*.png"))
+    assert metrics["splits"] == score_records(read_records(path), protocol="nocs")["splits"]
 
 
 def test_score_module_runs_and_reports_malformed_files(tmp_path):

@@ -17,7 +17,7 @@ def test_wilson_edge_cases():
     assert all(np.isnan(wilson_interval(0, 0)))
     with pytest.raises(ValueError):
         wilson_interval(3, 2)
-    for n in (29, 40, 41, 58):  # the closed form rounds to 1 - 1e-16 here; the bounds are exact
+    for n in (29, 40, 41, 58):  # a closed form rounds to 1 - 1e-16 at some n; the bounds stay exact
         assert wilson_interval(n, n)[1] == 1.0 and wilson_interval(0, n)[0] == 0.0
 
 

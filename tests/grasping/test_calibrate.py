@@ -34,3 +34,21 @@ def test_one_trial_calibration_writes_json_and_plot(tmp_path):
     assert len((tmp_path / "trials.jsonl").read_text().splitlines()) == 2
     assert len(summary["trials"]) == 2 and (tmp_path / "success_vs_noise.png").stat().st_size > 0
     assert summary["results"]["cup"]["0"]["n"] == 1
+
+
+def test_success_interval_is_scipys_wilson_and_grasping_does_not_import_eval():
+    import subprocess
+    import sys
+
+    from scipy.stats import binomtest
+
+    from grasping.calibrate import success_interval
+
+    ci = binomtest(7, 9).proportion_ci(confidence_level=0.95, method="wilson")
+    assert success_interval(7, 9) == (ci.low, ci.high)
+    assert success_interval(0, 12)[0] == 0.0 and success_interval(12, 12)[1] == 1.0
+    assert all(x != x for x in success_interval(0, 0))   # NaN without trials
+    probe = ("import sys, grasping.calibrate; "
+             "print(sorted(m for m in sys.modules if m == 'eval' or m.startswith('eval.')))")
+    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert run.stdout.strip() == "[]"
