@@ -25,7 +25,7 @@ from eval.bench_store import RecordStore
 from eval.bench_workers import run_local, run_ray
 from eval.records import read_records
 from eval.reports import grasp_bar_chart, qualitative_sheet
-from eval.score import score, write_outputs
+from eval.score import PROTOCOLS, score, write_outputs
 from eval.tables import report
 from perception import list_estimators
 from perception.registry import make_estimator
@@ -72,10 +72,11 @@ def run(config: BenchmarkConfig, out: Path, workers: int = 1, ray_address: str |
     return store.records_path
 
 
-def summarize(records_path: Path, out: Path) -> str:
-    """Score the records, write the tables and plots, return the printed report."""
+def summarize(records_path: Path, out: Path, protocol: str = PROTOCOLS[0]) -> str:
+    """Score the records under `protocol` (`eval.score`), write the tables and plots, return the
+    printed report."""
     records = read_records(records_path)
-    scores = score(records)
+    scores = score(records, protocol=protocol)
     write_outputs(scores, out)
     grasp_bar_chart(records, out / "grasp_success.png")
     return report(scores.metrics)
@@ -99,6 +100,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-grasp", action="store_true", help="pose only, no grasp trials")
     parser.add_argument("--qualitative", type=int, default=3, help="scenes with qualitative sheets")
     parser.add_argument("--mode", default="trials", choices=("trials", "clear"))
+    parser.add_argument("--protocol", default=PROTOCOLS[0], choices=PROTOCOLS,
+                        help="scoring protocol (eval.score): all (default) or nocs (the NOCS evaluation code's)")
     parser.add_argument("--out", type=Path, default=Path("out/bench"))
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
@@ -128,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         print(clearing_table(rows))
         return 0
     records = run(config, args.out, args.workers, args.ray or None, use_ray=args.ray is not None)
-    print(summarize(records, args.out))
+    print(summarize(records, args.out, protocol=args.protocol))
     print(f"\n{config.scenes} scenes in {time.perf_counter() - start:.0f} s this run; outputs in {args.out}")
     return 0
 
