@@ -7,6 +7,7 @@ Modules (each usable on its own; nothing is re-exported here):
 - `eval.rotation`: rotation / translation errors with the symmetry rules
 - `eval.iou`: `iou_3d` (NOCS protocol, per axis) and `iou_oriented` (exact oriented-box IoU)
 - `eval.ap`: VOC all-point AP, thresholds and curves
+- `eval.nocs_protocol`: the NOCS evaluation code's matching rule (`eval.score --protocol nocs`)
 - `eval.stats`: Wilson interval, McNemar exact test, paired bootstrap
 - `eval.depth_metrics`: RMSE, MAE, REL, δ<1.05/1.10/1.25 on object pixels (the paper's Table II)
 - `eval.plots`, `eval.tables`: NOCS-style AP curves (PNG) and text / markdown tables
