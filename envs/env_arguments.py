@@ -65,6 +65,8 @@ def check_env_arguments(categories, split, num_objects, image_size, fx, baseline
     """Validate and normalise the env's scene and camera arguments (see the env's docstring)."""
     if isinstance(categories, str):
         categories = (categories,)
+    if not hasattr(categories, "__iter__") or not all(isinstance(c, str) for c in categories):
+        raise ValueError(f"categories must be a list of names from {', '.join(CATEGORIES)}, got {categories!r}")
     categories = tuple(categories)
     if not categories:
         raise ValueError(f"categories must name at least one of {', '.join(CATEGORIES)}, got none")

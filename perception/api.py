@@ -117,7 +117,9 @@ class PoseEstimate:
         if not np.isfinite(self.score):
             issues.append("score is not finite")
         if not issues:
-            if np.abs(self.R @ self.R.T - np.eye(3)).max() > 1e-3 or np.linalg.det(self.R) < 0:
+            with np.errstate(all="ignore"):  # huge entries overflow: not a rotation either way
+                improper = not np.abs(self.R @ self.R.T - np.eye(3)).max() <= 1e-3 or np.linalg.det(self.R) < 0
+            if improper:
                 issues.append("R is not a rotation")
             if np.any(self.extents <= 0):
                 issues.append("extents are not positive")

@@ -19,3 +19,68 @@ class NaNEstimator(PoseEstimator):
     def estimate(self, obs):
         return [PoseEstimate(slot, category, np.eye(3), np.array([np.nan, 0.0, 0.5]), np.ones(3) * 0.05)
                 for slot, category in obs.slots()]
+
+
+class NoneEstimator(PoseEstimator):
+    name = "returns_none"
+
+    def estimate(self, obs):
+        return None
+
+
+class DictEstimator(PoseEstimator):
+    name = "returns_dicts"
+
+    def estimate(self, obs):
+        return [{"slot": slot, "R": np.eye(3)} for slot, _ in obs.slots()]
+
+
+class BrokenGenerator(PoseEstimator):
+    name = "broken_generator"
+
+    def estimate(self, obs):
+        for slot, category in obs.slots():
+            yield PoseEstimate(slot, category, np.eye(3), np.array([0.0, 0.0, 0.5]), np.ones(3) * 0.05)
+            raise RuntimeError("generator broke midway")
+
+
+class Mutator(PoseEstimator):
+    """Wrecks every array of the observation it is given, in place."""
+
+    name = "mutator"
+
+    def estimate(self, obs):
+        for array in (obs.left_rgb, obs.right_rgb, obs.depth, obs.instance_mask, obs.instance_mask_right,
+                      obs.K, obs.T_world_camera):
+            array[...] = 0
+        obs.category[...] = -1
+        return []
+
+
+class Sleeper(PoseEstimator):
+    name = "sleeper"
+
+    def estimate(self, obs):
+        import time
+
+        time.sleep(60)
+        return []
+
+
+class DepthProbe:
+    """A structural estimator (no PoseEstimator base): an upright box at each mask's mean sensor
+    depth and centroid, so its output depends on every input array a mutator wrecks."""
+
+    name = "depth_probe"
+
+    def estimate(self, obs):
+        out = []
+        for slot, category in obs.slots():
+            mask = obs.instance_mask == slot
+            v, u = np.nonzero(mask)
+            if len(u) == 0:
+                continue
+            depth = float(obs.depth[mask].mean()) + 0.3
+            ray = np.linalg.inv(obs.K) @ np.array([u.mean(), v.mean(), 1.0])
+            out.append(PoseEstimate(slot, category, np.eye(3), ray / ray[2] * depth, np.ones(3) * 0.05))
+        return out

@@ -43,10 +43,12 @@ def test_unknown_estimator_is_a_clear_error(tmp_path, capsys):
 
 
 def test_workers_one_and_two_write_identical_records(tmp_path):
-    config = BenchmarkConfig(estimators=("oracle",), **SMALL)
+    """Also for a network (keypose): estimates run at the same torch thread count in every layout."""
+    config = BenchmarkConfig(estimators=("oracle", "keypose"), **{**SMALL, "image_size": (160, 120)})
     one = read_records(run(config, tmp_path / "one", workers=1, progress=False))
     two = read_records(run(config, tmp_path / "two", workers=2, progress=False))
     assert _content(one) == _content(two) and len(one) > 0
+    assert any(r["pred"] is not None for r in one if r["estimator"] == "keypose")
 
 
 def test_a_killed_run_resumes_without_loss_or_duplication(tmp_path):
