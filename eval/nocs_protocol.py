@@ -58,15 +58,14 @@ class PairTable:
 def group_pairs(group: np.ndarray, has_gt: np.ndarray, has_pred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(gt record indices, pred record indices) of every ground truth × prediction pair within
     each group of equal `group` keys (N,), in record order."""
-    gts, preds = [], []
+    gts, preds = [np.zeros(0, int)], [np.zeros(0, int)]
     _, inverse = np.unique(group, return_inverse=True)
-    for g in np.unique(inverse):
-        members = inverse == g
-        a, b = np.flatnonzero(members & has_gt), np.flatnonzero(members & has_pred)
+    order = np.argsort(inverse, kind="stable")
+    for members in np.split(order, np.flatnonzero(np.diff(inverse[order])) + 1):
+        a, b = members[has_gt[members]], members[has_pred[members]]
         gts.append(np.repeat(a, len(b)))
         preds.append(np.tile(b, len(a)))
-    empty = np.zeros(0, int)
-    return (np.concatenate(gts) if gts else empty), (np.concatenate(preds) if preds else empty)
+    return np.concatenate(gts), np.concatenate(preds)
 
 
 def greedy_match(pred: np.ndarray, gt: np.ndarray, score: np.ndarray, cost: np.ndarray,
@@ -81,15 +80,23 @@ def greedy_match(pred: np.ndarray, gt: np.ndarray, score: np.ndarray, cost: np.n
     the NOCS loop: each prediction in turn takes its best eligible unmatched ground truth.
     Returns (T, P) booleans: the pairs that matched."""
     eligible = np.atleast_2d(np.asarray(eligible, bool))
-    order = np.lexsort((tiebreak, cost, -np.asarray(score, float)))
-    matched = np.zeros(eligible.shape, bool)
+    rank = np.empty(len(pred), int)
+    rank[np.lexsort((tiebreak, cost, -np.asarray(score, float)))] = np.arange(len(pred))
+    _, p_id = np.unique(pred, return_inverse=True)
+    _, g_id = np.unique(gt, return_inverse=True)
+    matched = eligible.copy()  # an eligible pair sharing neither end with another eligible pair matches
     for t in range(len(eligible)):
+        candidates = np.flatnonzero(eligible[t])
+        shared = (np.bincount(p_id[candidates])[p_id[candidates]] > 1) | (np.bincount(g_id[candidates])[g_id[candidates]] > 1)
+        contested = candidates[shared]
+        if not len(contested):
+            continue
+        matched[t, contested] = False
         used_pred, used_gt = set(), set()
-        for k in order[eligible[t, order]]:
-            p, g = pred[k], gt[k]
-            if p not in used_pred and g not in used_gt:
-                used_pred.add(p)
-                used_gt.add(g)
+        for k in contested[np.argsort(rank[contested])]:  # only contested pairs compete with each other
+            if p_id[k] not in used_pred and g_id[k] not in used_gt:
+                used_pred.add(p_id[k])
+                used_gt.add(g_id[k])
                 matched[t, k] = True
     return matched
 

@@ -108,35 +108,46 @@ def evaluate(records: list[dict], workers: int = 1, pairs: bool = False) -> Erro
     Rp, tp, ep = (_stack(records, "pred", f, s) for f, s in (("R", (3, 3)), ("t", (3,)), ("extents", (3,))))
     handle = np.array([bool(r["gt"]["handle_visible"]) if r["gt"] is not None else False for r in records], bool)
     both = np.flatnonzero(has_gt & has_pred)
-    sym = is_symmetric(category[both], handle[both]) if len(both) else np.zeros(0, bool)
-    full = lambda values: _scatter(n, both, values)
-    args = (Rg[both], tg[both], eg[both], Rp[both], tp[both], ep[both])
     estimator = np.array([r["estimator"] for r in records], dtype=str)
-    pair_table = None
     if pairs:
         group = np.array([f"{e}\0{c}\0{r['scene']}" for e, c, r in zip(estimator, category, records)], dtype=str)
-        g, p = group_pairs(group, has_gt, has_pred)
-        pair_sym = is_symmetric(category[g], handle[g]) if len(g) else np.zeros(0, bool)
-        pair_args = (Rg[g], tg[g], eg[g], Rp[p], tp[p], ep[p])
-        pair_table = PairTable(gt=g, pred=p, iou3d=iou_3d(*pair_args, symmetric=pair_sym),
-                               oiou=iou_oriented(*pair_args, symmetric=pair_sym, workers=workers),
-                               rot_err=rotation_error_deg(Rg[g], Rp[p], pair_sym),
-                               trans_err=translation_error_cm(tg[g], tp[p]))
+        g, p = group_pairs(group, has_gt, has_pred)  # includes every record's own pair (g == p)
+    else:
+        g = p = both
+    sym = is_symmetric(category[g], handle[g]) if len(g) else np.zeros(0, bool)
+    errors = _pair_errors(Rg[g], tg[g], eg[g], Rp[p], tp[p], ep[p], sym, workers)
+    own = g == p
+    full = lambda key: _scatter(n, g[own], errors[key][own])
+    pair_table = PairTable(gt=g, pred=p, **errors) if pairs else None
     return ErrorTable(
         estimator=estimator,
         category=category,
         trial=[(r["scene"], r["object"]) for r in records],
         has_gt=has_gt, has_pred=has_pred,
         score=np.array([r["pred"]["score"] if r["pred"] is not None else np.nan for r in records], float),
-        rot_err=full(rotation_error_deg(Rg[both], Rp[both], sym)),
-        trans_err=full(translation_error_cm(tg[both], tp[both])),
-        iou3d=full(iou_3d(*args, symmetric=sym)),
-        oiou=full(iou_oriented(*args, symmetric=sym, workers=workers)),
+        rot_err=full("rot_err"),
+        trans_err=full("trans_err"),
+        iou3d=full("iou3d"),
+        oiou=full("oiou"),
         grasp=np.array([-1 if r["grasp"] is None else int(r["grasp"]["success"]) for r in records], np.int8),
         latency=np.array([np.nan if r["latency_s"] is None else r["latency_s"] for r in records], float),
         pairs=pair_table,
         key=_content_rank(records) if pairs else None,
     )
+
+
+def _pair_errors(Rg, tg, eg, Rp, tp, ep, symmetric, workers: int) -> dict[str, np.ndarray]:
+    """iou3d, oiou, rot_err (degrees), trans_err (cm) of (ground truth, prediction) pose pairs,
+    (P,) each. oIoU is 0 without computing it where the boxes' bounding spheres are apart (no
+    rotation about a box's own centre can make them meet): most cross-object pairs."""
+    apart = np.linalg.norm(tg - tp, axis=1) > (np.linalg.norm(eg, axis=1) + np.linalg.norm(ep, axis=1)) / 2
+    near = np.flatnonzero(~apart)
+    oiou = np.zeros(len(tg))
+    if len(near):
+        oiou[near] = iou_oriented(Rg[near], tg[near], eg[near], Rp[near], tp[near], ep[near],
+                                  symmetric=symmetric[near], workers=workers)
+    return {"iou3d": iou_3d(Rg, tg, eg, Rp, tp, ep, symmetric=symmetric), "oiou": oiou,
+            "rot_err": rotation_error_deg(Rg, Rp, symmetric), "trans_err": translation_error_cm(tg, tp)}
 
 
 def _content_rank(records: list[dict]) -> np.ndarray:
