@@ -19,7 +19,10 @@ times; if the last attempt still has problems, `reset` returns them in `SettleRe
 """
 from __future__ import annotations
 
+import shutil
+import tempfile
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pybullet as p
@@ -82,22 +85,28 @@ class PhysicsWorld:
         self.config, self.settle_config, self.drop_config = config, settle, drop
         self.client = p.connect(p.DIRECT)
         self._objects: list[_Object] = []
+        self._state_dir = tempfile.mkdtemp(prefix="tgrasp-physics-")
+        self._states: dict[int, tuple[Path, dict[int, np.ndarray]]] = {}
+        self._next_state = 0
         self.table_id = -1
         self._build([], [])
 
     # ----------------------------------------------------------------- scene
     def _build(self, assets: list[GlassAsset], poses: list[np.ndarray]) -> None:
+        self._objects = [_Object(a, None, mass_properties(a).com, mass_properties(a).hull_vertices) for a in assets]
+        self._rebuild(dict(enumerate(poses)))
+
+    def _rebuild(self, poses: dict[int, np.ndarray]) -> None:
+        """A fresh simulation: the table, then object i at `poses[i]` for each key (in index
+        order); objects without a pose stay removed."""
         c = self.config
         p.resetSimulation(physicsClientId=self.client)
         p.setGravity(0.0, 0.0, -c.gravity, physicsClientId=self.client)
         p.setPhysicsEngineParameter(fixedTimeStep=c.time_step, numSolverIterations=c.solver_iterations,
                                     deterministicOverlappingPairs=1, physicsClientId=self.client)
         self.table_id = create_table(self.client, c)
-        self._objects = []
-        for asset, T in zip(assets, poses):
-            props = mass_properties(asset)
-            body = create_object_body(self.client, asset, T, c)
-            self._objects.append(_Object(asset, body, props.com, props.hull_vertices))
+        for i, obj in enumerate(self._objects):
+            obj.body = create_object_body(self.client, obj.asset, poses[i], c) if i in poses else None
 
     def reset(self, assets: list[GlassAsset], rng: np.random.Generator) -> SettleReport:
         """Replace the scene by `assets` dropped from random non-overlapping poses, settled.
@@ -251,39 +260,47 @@ class PhysicsWorld:
 
     # ---------------------------------------------------------------- states
     def save_state(self) -> int:
-        """Snapshot of the whole simulation (in memory); restore it with `restore_state`.
+        """Snapshot of the whole simulation; return to it with `restore_state`.
 
-        A state can only be restored while the world holds the same bodies as when it was saved
-        (remove any body added since, e.g. the gripper, before restoring). The world continues
-        from the restored copy of the snapshot, so the first run after `save_state` and every
-        re-run after `restore_state` are bit-identical.
+        The world is rebuilt from the snapshot at once (see `restore_state`), so the run after
+        `save_state` and every run after `restore_state` start from the same freshly built world
+        and are bit-identical, whatever ran in between (other trials included).
         """
-        state = p.saveState(physicsClientId=self.client)
-        self.restore_state(state)
-        return state
+        key = self._next_state
+        self._next_state += 1
+        path = Path(self._state_dir) / f"state-{key}.bullet"
+        p.saveBullet(str(path), physicsClientId=self.client)
+        self._states[key] = (path, {i: self.object_pose(i) for i in self.active_indices()})
+        self.restore_state(key)
+        return key
 
     def restore_state(self, state: int) -> None:
         """Return to a saved snapshot bit-exactly.
 
-        `restoreState` alone is not enough: contact manifolds still alive in the world carry solver
-        history (warm-starting impulses) that it merges with the snapshot's contacts. They are
-        dropped first, by moving every object far apart and running collision detection.
+        `restoreState` into the live world is not enough: contact manifolds, the broadphase's pair
+        cache and constraint bookkeeping left by earlier runs (a gripper added and removed) carry
+        history into the solver. So the simulation is rebuilt from scratch (table, then the
+        objects still present, in index order, at their saved poses) and the snapshot's state
+        (poses, velocities, contacts) is restored into that fresh world. Bodies added since the
+        save (a gripper) are gone afterwards.
         """
-        for k, i in enumerate(self.active_indices()):
-            p.resetBasePositionAndOrientation(self._objects[i].body, [0.0, 0.0, 100.0 + 10.0 * k], [0, 0, 0, 1],
-                                              physicsClientId=self.client)
-        p.performCollisionDetection(physicsClientId=self.client)
-        p.restoreState(stateId=state, physicsClientId=self.client)
+        if state not in self._states:
+            raise ValueError(f"unknown or discarded physics state {state}")
+        path, poses = self._states[state]
+        self._rebuild({i: poses[i] for i in self.active_indices()})
+        p.restoreState(fileName=str(path), physicsClientId=self.client)
 
     def discard_state(self, state: int) -> None:
         """Free a saved snapshot."""
-        p.removeState(state, physicsClientId=self.client)
+        path, _ = self._states.pop(state)
+        path.unlink(missing_ok=True)
 
     def close(self) -> None:
         """Disconnect the client; the world is unusable afterwards. Safe to call twice."""
         if self.client >= 0:
             p.disconnect(physicsClientId=self.client)
             self.client = -1
+            shutil.rmtree(self._state_dir, ignore_errors=True)
 
     def __enter__(self) -> "PhysicsWorld":
         return self

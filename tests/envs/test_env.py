@@ -120,3 +120,20 @@ def test_async_vector_env_with_two_workers():
     obs, rewards, terminated, truncated, infos = envs.step(envs.action_space.sample())
     assert rewards.shape == (2,)
     envs.close()
+
+
+def test_returned_observations_and_infos_are_fresh_copies():
+    env = make(num_objects=[1, 1], depth_sensor="heuristic", render_mode="rgb_array")
+    obs, info = env.reset(seed=2)
+    pristine = {k: v.copy() for k, v in obs.items()}
+    for value in obs.values():
+        value[...] = 0
+    info["objects"][0]["t"][:] = 99.0
+    info["objects"].clear()
+    assert np.array_equal(env.render(), pristine["left_rgb"])
+    far = np.array([0.25, 0.25, 0.3, 1, 0, 0, 0, 0.08], np.float32)  # an empty corner: nothing moves
+    obs2, _, _, _, info2 = env.step(far)
+    for key, value in pristine.items():
+        assert np.array_equal(obs2[key], value), key
+    assert len(info2["objects"]) == 1 and np.all(info2["objects"][0]["t"] != 99.0)
+    env.close()

@@ -90,6 +90,35 @@ def test_save_and_restore_give_identical_re_runs(world, assets):
     world.discard_state(state)
 
 
+def _drop_a_box_on(world, index: int, offset) -> np.ndarray:
+    """Add a box above object `index`, let it fall and push, remove it (as a gripper trial does);
+    the object poses after that."""
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.02, 0.02, 0.02], physicsClientId=world.client)
+    above = world.object_pose(index)[:3, 3] + np.array([*offset, 0.12])
+    box = p.createMultiBody(0.3, shape, basePosition=above.tolist(), physicsClientId=world.client)
+    world.step(150)
+    p.removeBody(box, physicsClientId=world.client)
+    world.step(30)
+    return _poses(world)
+
+
+def test_restored_runs_do_not_depend_on_what_ran_before(world, assets):
+    """The first run after save_state, a run after another run, and a run after a different run
+    are bit-identical (adding and removing bodies leaves no trace in the solver)."""
+    world.reset(assets, np.random.default_rng(4))
+    state = world.save_state()
+    first = _drop_a_box_on(world, 1, (0.01, 0.0))
+    world.restore_state(state)
+    other = _drop_a_box_on(world, 0, (-0.015, 0.01))
+    world.restore_state(state)
+    again = _drop_a_box_on(world, 1, (0.01, 0.0))
+    world.restore_state(state)
+    assert np.array_equal(first, again) and not np.array_equal(first, other)
+    world.discard_state(state)
+    with pytest.raises(ValueError, match="unknown or discarded"):
+        world.restore_state(state)
+
+
 def test_blowup_is_detected_and_reported(world, assets):
     world.reset(assets[:2], np.random.default_rng(3))
     assert world.check_blowup() == []

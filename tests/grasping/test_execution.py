@@ -110,3 +110,22 @@ def test_coupled_fingers_centre_an_off_centre_cup(world, cup):
     assert abs(q[0] - q[1]) < 0.001                            # the gear keeps the fingers symmetric ...
     assert abs(world.object_pose(0)[1, 3] - (centre[1] - 0.008)) < 0.002   # ... so the cup is pushed to the TCP
     gripper.remove()
+
+
+def test_grasp_runs_after_a_saved_state_do_not_depend_on_earlier_trials():
+    """Seed 3 of these three objects: before worlds were rebuilt on restore, the first grasp run
+    after save_state ended 1 cm away from the same run after two other trials."""
+    assets = [make_asset("cup", "test", 0), make_asset("bottle", "test", 0), make_asset("mug", "test", 0)]
+    with PhysicsWorld() as world:
+        world.reset(assets, np.random.default_rng(3))
+        truth = [PoseEstimate(i + 1, a.category, world.object_pose(i)[:3, :3], world.object_pose(i)[:3, 3], a.extents)
+                 for i, a in enumerate(assets)]
+        actions = [grasp_to_action(g) for e in truth for g in plan_grasps(e, np.eye(4), [x for x in truth if x is not e])[:1]]
+        executor, state = GraspExecutor(world), world.save_state()
+        ends = []
+        for action in actions + actions[::-1]:
+            executor.execute(action)
+            ends.append(np.stack([world.object_pose(i) for i in world.active_indices()]))
+            world.restore_state(state)
+        n = len(actions)
+        assert n >= 2 and all(np.array_equal(ends[k], ends[2 * n - 1 - k]) for k in range(n))
