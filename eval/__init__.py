@@ -4,6 +4,7 @@ Modules (each usable on its own; nothing is re-exported here):
 
 - `eval.records`: JSON Lines records (`RecordWriter`, `make_record`, `read_records`, `RecordError`)
 - `eval.score`: `score_records(records) -> dict` (metrics.json) and `python -m eval.score RECORDS.jsonl`
+- `eval.errors`: per-record and per-pair errors (`evaluate`, `ErrorTable`) that scoring starts from
 - `eval.rotation`: rotation / translation errors with the symmetry rules
 - `eval.iou`: `iou_3d` (NOCS protocol, per axis) and `iou_oriented` (exact oriented-box IoU)
 - `eval.ap`: VOC all-point AP, thresholds and curves

@@ -123,7 +123,8 @@ def nocs_category_aps(pairs: PairTable, scores: np.ndarray, sel_gt: np.ndarray, 
     category's records with a ground truth / a prediction; `record_key` (N,) ints: an order-free
     rank of each record's content (ties between otherwise equal pairs). `use_matches_for_pose`
     False skips the IoU > 0.1 filter (the NOCS code's other mode: pose matching over all pairs).
-    Columns and curve kinds as `eval.score.category_aps`; NaN without ground truth."""
+    Columns and curve kinds as `eval.score.category_aps`; NaN without ground truth; pose APs are 0
+    where ground truth exists but none survives the IoU filter (so the NOCS code computes it)."""
     gts, preds = np.flatnonzero(sel_gt), np.flatnonzero(sel_pred)
     in_cat = sel_gt[pairs.gt] & sel_pred[pairs.pred]
     tiebreak = record_key[pairs.pred] * (len(record_key) + 1) + record_key[pairs.gt]
