@@ -215,3 +215,13 @@ def test_score_module_runs_and_reports_malformed_files(tmp_path):
     run = subprocess.run([sys.executable, "-m", "eval.score", str(path)], capture_output=True, text=True)
     assert run.returncode == 2
     assert f"{path}, line 8, field 'estimator': missing" in run.stderr
+
+
+def test_summarize_of_the_runner_scores_under_the_protocol_asked(tmp_path):
+    from eval.benchmark import summarize
+
+    path = tmp_path / "records.jsonl"
+    write_sample(path, n_scenes=4, seed=1)
+    text = summarize(path, tmp_path / "out", protocol="nocs")
+    assert "Scoring protocol: nocs" in text
+    assert json.loads((tmp_path / "out" / "metrics.json").read_text())["protocol"] == "nocs"
