@@ -54,6 +54,17 @@ class ObjectCrop:
     pixels: tuple[np.ndarray, np.ndarray]
 
 
+@dataclass
+class NetworkPass:
+    """One observation's network outputs: the posed crops, their NOCS ('{view}_{surface}' (B, M, 3),
+    'reconstruction' (B, N, 3), row b = crops[b]), {slot: reason} of slots without a crop, seconds."""
+
+    crops: list[ObjectCrop]
+    nocs: dict[str, np.ndarray]
+    failures: dict[int, str]
+    network_s: float
+
+
 def load_network(checkpoint: str | Path, device: torch.device) -> StereoPoseNet:
     """The checkpoint's network, or a CheckpointError naming the path and how to make it."""
     try:
@@ -170,8 +181,8 @@ class StereoPoseEstimator(PoseEstimator):
         """{slot: reason} of the objects the last call could not pose (read by eval.benchmark)."""
         return dict(self.last_report.get("failures", {}))
 
-    def estimate(self, obs: Observation) -> list[PoseEstimate]:
-        """Estimates for the slots the solver could pose; the others are in last_report['failures']."""
+    def run_network(self, obs: Observation) -> NetworkPass:
+        """Crops of every occupied slot and one batched forward pass (at most max_batch per pass)."""
         start = time.perf_counter()
         failures: dict[int, str] = {}
         crops = []
@@ -186,26 +197,38 @@ class StereoPoseEstimator(PoseEstimator):
         for i in range(0, len(crops), self.max_batch):
             part = predict_nocs(self.model, crops[i:i + self.max_batch], self.device)
             nocs = part if not nocs else {k: np.concatenate([nocs[k], part[k]]) for k in nocs}
-        network_s = time.perf_counter() - start
-        share = network_s / max(len(crops), 1)
+        return NetworkPass(crops, nocs, failures, time.perf_counter() - start)
+
+    def correspondences_of(self, obs: Observation, net: NetworkPass, b: int,
+                           use_back: bool | None = None) -> StereoCorrespondences:
+        """Solver input of crop b of `net` (back maps as the solver config's back_in_stereo unless given)."""
+        back = self.solver_config.back_in_stereo if use_back is None else use_back
+        return correspondences(net.crops[b], net.nocs, b, obs, self.model.config.model.crop_size, back)
+
+    def estimate(self, obs: Observation) -> list[PoseEstimate]:
+        """Estimates for the slots the solver could pose; the others are in last_report['failures']."""
+        start = time.perf_counter()
+        net = self.run_network(obs)
+        failures = dict(net.failures)
+        share = net.network_s / max(len(net.crops), 1)
         estimates, solver_s = [], {}
-        for b, crop in enumerate(crops):
+        for b, crop in enumerate(net.crops):
             t0 = time.perf_counter()
-            result = solve(correspondences(crop, nocs, b, obs, self.model.config.model.crop_size,
-                                           self.solver_config.back_in_stereo), self.solver_config)
+            result = solve(self.correspondences_of(obs, net, b), self.solver_config)
             solver_s[crop.slot] = time.perf_counter() - t0
             if not isinstance(result, PoseSolution):
                 failures[crop.slot] = result.reason
                 continue
-            data = correspondences(crop, nocs, b, obs, self.model.config.model.crop_size, True)
-            extras = {"scale": result.scale, "inlier_ratio": result.score, "solver": result.info,
-                      "network_s": share, "solver_s": solver_s[crop.slot], "latency_s": share + solver_s[crop.slot],
+            data = self.correspondences_of(obs, net, b, use_back=True)
+            extras = {"scale": result.scale, "inlier_ratio": result.info.get("pnp_inlier_ratio", result.score),
+                      "solver": result.info, "network_s": share, "solver_s": solver_s[crop.slot],
+                      "latency_s": share + solver_s[crop.slot],
                       # the left view's sampled pixels and predicted NOCS, for qualitative sheets
                       "nocs_uv": data.left_uv, "nocs_front": data.left_front,
                       "nocs_back": data.left_back if data.left_back is not None else data.left_front}
             estimates.append(PoseEstimate(crop.slot, crop.category, result.R, result.t, result.extents,
                                           result.score, extras))
-        self.last_report = {"failures": failures, "objects": len(obs.slots()), "network_s": network_s,
+        self.last_report = {"failures": failures, "objects": len(obs.slots()), "network_s": net.network_s,
                             "network_s_per_object": share, "solver_s": solver_s,
                             "total_s": time.perf_counter() - start}
         return estimates

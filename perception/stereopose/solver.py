@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from perception.stereopose.pose_score import pose_score, triangulation_inlier_ratio, view_inlier_ratio
 from perception.stereopose.solver_geometry import (depth_rescale_factor, is_rotation, robust_scale,
                                                    shape_extents, spread_ratio, triangulate_rectified)
 from perception.stereopose.solver_matching import match_views
@@ -119,14 +120,30 @@ def check_scale(s: float, config: SolverConfig) -> None:
         raise SolverError(f"implausible scale: {s:.4g} m is outside [{lo}, {hi}]")
 
 
-def pnp_correspondences(data: StereoCorrespondences, config: SolverConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Left pixels (n, 2) and centred NOCS q - 0.5 (n, 3) of the surfaces used by PnP."""
+def pnp_correspondences(data: StereoCorrespondences, config: SolverConfig,
+                        view: str = "left") -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (n, 2) and centred NOCS q - 0.5 (n, 3) of `view` on the surfaces used by PnP."""
     uv, q = [], []
-    for _, q_left, _ in _surfaces(data, config.back_in_pnp):
-        ok = finite_rows(data.left_uv, q_left)
-        uv.append(data.left_uv[ok])
-        q.append(q_left[ok] - 0.5)
+    view_uv = data.left_uv if view == "left" else data.right_uv
+    for _, q_left, q_right in _surfaces(data, config.back_in_pnp):
+        q_view = q_left if view == "left" else q_right
+        ok = finite_rows(view_uv, q_view)
+        uv.append(view_uv[ok])
+        q.append(q_view[ok] - 0.5)
     return np.concatenate(uv), np.concatenate(q)
+
+
+def consistency_signals(data: StereoCorrespondences, config: SolverConfig, tri: Triangulated, R: np.ndarray,
+                        t: np.ndarray, s: float) -> dict[str, float]:
+    """Left / right reprojection and triangulation inlier ratios of the final pose (see pose_score)."""
+    tol = config.pnp_reproj_px * data.pixel_scale
+    out = {}
+    for view, offset in (("left", 0.0), ("right", data.baseline)):
+        uv, centred = pnp_correspondences(data, config, view)
+        out[f"{view}_inlier_ratio"] = view_inlier_ratio(uv, centred, R, t, s, data.K, tol, offset)
+    out["triangulation_inlier_ratio"] = triangulation_inlier_ratio(tri.points, tri.nocs, R, t, s,
+                                                                   config.score_tol_nocs)
+    return out
 
 
 def finish(R: np.ndarray, t: np.ndarray, s: float, score: float, data: StereoCorrespondences,
@@ -157,7 +174,8 @@ def solve_decoupled(data: StereoCorrespondences, config: SolverConfig, info: dic
     pnp = solve_pnp_ransac(s * centred, uv, data.K, tol, config.pnp_iterations, config.pnp_confidence,
                            config.min_inlier_ratio)
     t = pnp.t
-    info.update(pnp_points=len(uv), pnp_inliers=int(pnp.inliers.sum()), pnp_rms_px=pnp.rms_px)
+    info.update(pnp_points=len(uv), pnp_inliers=int(pnp.inliers.sum()), pnp_rms_px=pnp.rms_px,
+                pnp_inlier_ratio=float(pnp.inliers.mean()))
     if config.depth_rescale:
         k = depth_rescale_factor(tri.points, tri.nocs, pnp.R, pnp.t, s, config.rescale_trim)
         info.update(rescale=float(k))
@@ -165,7 +183,8 @@ def solve_decoupled(data: StereoCorrespondences, config: SolverConfig, info: dic
             raise SolverError(f"depth rescale failed: factor {k:.3g} is inconsistent with the PnP pose "
                               f"(|k - 1| > {config.max_rescale})")
         t = k * pnp.t
-    return finish(pnp.R, t, s, float(pnp.inliers.mean()), data, config, info)
+    info.update(consistency_signals(data, config, tri, pnp.R, t, s))
+    return finish(pnp.R, t, s, pose_score(info, config.score), data, config, info)
 
 
 def solve_umeyama(data: StereoCorrespondences, config: SolverConfig, info: dict | None = None) -> PoseSolution:

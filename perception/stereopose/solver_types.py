@@ -82,6 +82,13 @@ class SolverConfig:
     'symmetric': s * 2 max |q - 0.5| per axis (SPD's box about the canonical centre)."""
     seed: int = 0
     """Seed of the solver's own generator (pair sampling, Umeyama RANSAC)."""
+    score: str = "pnp_inliers"
+    """Decoupled mode's confidence score, a name of `perception.stereopose.pose_score.SCORES`
+    (chosen on validation scenes by `python -m perception.stereopose.validate`); Umeyama mode
+    always scores by its inlier ratio."""
+    score_tol_nocs: float = 0.05
+    """Triangulated matches within this fraction of the NOCS scale of the posed point count as
+    consistent (the `triangulation_inliers` signal)."""
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -92,6 +99,11 @@ class SolverConfig:
             raise ValueError("match_max_nocs must be > 0 and scale_min_nocs >= 0")
         if self.umeyama_sample < 3 or self.min_matches < 3:
             raise ValueError("umeyama_sample and min_matches must be >= 3")
+        from perception.stereopose.pose_score import SCORES
+        if self.score not in SCORES:
+            raise ValueError(f"SolverConfig.score must be one of {', '.join(SCORES)}, got {self.score!r}")
+        if not self.score_tol_nocs > 0:
+            raise ValueError(f"SolverConfig.score_tol_nocs must be > 0, got {self.score_tol_nocs}")
 
 
 @dataclass
@@ -164,7 +176,8 @@ class PoseSolution:
     scale: float
     extents: np.ndarray
     score: float
-    """Inlier ratio of the final robust fit (PnP or Umeyama), in [0, 1]."""
+    """Confidence in [0, 1]: decoupled mode, `SolverConfig.score` of the signals in `info`;
+    Umeyama mode, the inlier ratio of its fit."""
     info: dict = field(default_factory=dict)
     """Diagnostics: counts of points, matches, inliers, the rescale factor, stage timings."""
 

@@ -1,0 +1,213 @@
+"""Why StereoPose fails where it fails (issue 13 item 1): network NOCS against the truth, solver ceilings.
+
+    python -m perception.stereopose.diagnose --checkpoint DIR --split test --categories mug bottle \
+        --objects 60 30 [--seed 0] [--out results/stereopose_diagnose/diagnose.json] [--threads 1]
+
+Per category, env scenes of that category alone (seed stream --seed, rendered once and cached
+under $TGRASP_CACHE_DIR/stereopose_scenes/) are taken in order until --objects objects (one count,
+or one per category) with >= --min-pixels first-hit pixels in both views are measured. Printed
+and written to JSON (with every per-object record and the render settings):
+
+- per-channel NOCS MAE (x, y, z) of the front and back maps, both views, at the sampled pixels;
+- x-z spread ratio: predicted over true RMS x-z distance from the axis of revolution (body pixels);
+- best-fit yaw |theta|: the rotation about NOCS y that best aligns the predicted x-z with the true
+  x-z: median, quantiles, fraction above 45 deg;
+- mugs: the same per handle direction (toward / sideways / away from the camera, by the truth);
+- exact-NOCS ceiling: the solver on ground-truth NOCS at the estimator's sampled pixels: fraction
+  within 10 deg / 5 cm; and two counterfactual network outputs (yaw and squeeze removed; true x-z
+  with the network's y);
+- the network's poses: fraction within 10 deg / 5 cm, and the depth-rescale factor k (median,
+  quantiles, fraction rejected by the solver's max_rescale).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from assets import CATEGORIES
+from perception.stereopose.diagnose_stats import distribution, fraction
+
+SOLVES = ("network", "exact_nocs", "network_unrotated_unsqueezed", "true_xz_network_y")
+DIRECTIONS = ("toward", "sideways", "away")
+
+
+def evaluated_objects(obs: dict, info: dict, min_pixels: int) -> list[dict]:
+    """The objects seen by at least `min_pixels` first-hit pixels in both views (as the pose evaluation)."""
+    right = dict(zip(*np.unique(obs["instance_mask_right"], return_counts=True)))
+    return [o for o in info["objects"] if o["pixels"] >= min_pixels and right.get(o["slot"], 0) >= min_pixels]
+
+
+def yaw_figures(records: list[dict]) -> dict:
+    yaw = [abs(r["yaw_deg"]) for r in records if np.isfinite(r["yaw_deg"])]
+    return {"abs_yaw_deg": distribution(yaw), "fraction_above_45deg": fraction(v > 45 for v in yaw),
+            "spread_ratio": distribution([r["spread_ratio"] for r in records])}
+
+
+def summarize_category(records: list[dict], max_rescale: float) -> dict:
+    """The printed figures of one category's per-object records."""
+    out: dict = {"objects": len(records)}
+    for surface in ("front", "back"):
+        mae = np.array([r[f"mae_{surface}"] for r in records], float)
+        out[f"nocs_mae_{surface}"] = dict(zip("xyz", np.nanmean(mae, axis=0).tolist())) if len(mae) else None
+    out.update(yaw_figures(records))
+    if records and records[0]["category"] == "mug":
+        out["handle"] = {d: {"objects": sum(r["handle_direction"] == d for r in records),
+                             **yaw_figures([r for r in records if r["handle_direction"] == d])} for d in DIRECTIONS}
+    for name in SOLVES:
+        rows = [r[name] for r in records if name in r]
+        out[name] = {"objects": len(rows), "solved": fraction(x["solved"] for x in rows),
+                     "within_10deg_5cm": fraction(x["within_10deg_5cm"] for x in rows),
+                     "rot_deg": distribution([x.get("rot_deg") for x in rows]),
+                     "trans_cm": distribution([x.get("trans_cm") for x in rows])}
+    k = [r["network"]["rescale"] for r in records if r["network"].get("rescale") is not None]
+    out["rescale_k"] = {**distribution(k), "max_rescale": max_rescale,
+                        "fraction_rejected": fraction(abs(v - 1.0) > max_rescale for v in k),
+                        "rejected": int(sum(abs(v - 1.0) > max_rescale for v in k))}
+    reasons: dict[str, int] = {}
+    for r in records:
+        if not r["network"]["solved"]:
+            reasons[r["network"]["reason"]] = reasons.get(r["network"]["reason"], 0) + 1
+    out["network"]["failure_reasons"] = reasons
+    return out
+
+
+def _f(v, digits: int = 3) -> str:
+    return "-" if v is None else f"{v:.{digits}f}"
+
+
+def report_lines(category: str, s: dict) -> list[str]:
+    """Human-readable lines of one category's summary."""
+    lines = [f"== {category}: {s['objects']} objects"]
+    for surface in ("front", "back"):
+        m = s[f"nocs_mae_{surface}"] or {}
+        lines.append(f"  NOCS MAE {surface:5s}  x {_f(m.get('x'))}  y {_f(m.get('y'))}  z {_f(m.get('z'))}")
+
+    def yaw_line(label: str, y: dict) -> str:
+        a, sp = y["abs_yaw_deg"], y["spread_ratio"]
+        return (f"  {label:22s} spread median {_f(sp['median'], 2)} (q25 {_f(sp['q25'], 2)}, q75 {_f(sp['q75'], 2)})"
+                f"  |yaw| median {_f(a['median'], 1)} deg, > 45 deg {_f(y['fraction_above_45deg'], 2)}")
+    lines.append(yaw_line("x-z (body pixels)", s))
+    for d, h in (s.get("handle") or {}).items():
+        lines.append(yaw_line(f"handle {d} (n={h['objects']})", h))
+    for name in SOLVES:
+        e = s[name]
+        lines.append(f"  {name:29s} within 10deg/5cm {_f(e['within_10deg_5cm'], 3)}  solved {_f(e['solved'], 3)}"
+                     f"  median rot {_f(e['rot_deg']['median'], 2)} deg  trans {_f(e['trans_cm']['median'], 2)} cm"
+                     f"  (n={e['objects']})")
+    k = s["rescale_k"]
+    lines.append(f"  rescale k: median {_f(k['median'])} (q10 {_f(k['q10'])}, q25 {_f(k['q25'])}, q75 {_f(k['q75'])},"
+                 f" q90 {_f(k['q90'])}); rejected by |k-1| > {k['max_rescale']}: {k['rejected']} of {k['n']}"
+                 f" ({_f(k['fraction_rejected'], 2)})")
+    lines.append(f"  network failures: {s['network']['failure_reasons']}")
+    return lines
+
+
+def diagnose_category(estimator, category: str, objects: int, split: str, seed: int, image_size, spp,
+                      min_pixels: int, max_scenes: int, render: tuple = ()) -> tuple[list[dict], dict]:
+    """(per-object records, render settings) of one category."""
+    from perception import Observation
+    from perception.stereopose.diagnose_objects import diagnose_object
+    from perception.stereopose.scene_cache import SceneCache, SceneSource
+
+    cache = SceneCache(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
+                                   render=render))
+    records: list[dict] = []
+    index = 0
+    try:
+        while len(records) < objects and index < max_scenes:
+            obs_dict, info = cache.scene(index)
+            obs = Observation.from_dict(obs_dict)
+            net = estimator.run_network(obs)
+            by_slot = {c.slot: b for b, c in enumerate(net.crops)}
+            for o in evaluated_objects(obs_dict, info, min_pixels):
+                if len(records) >= objects:
+                    break
+                if o["slot"] not in by_slot:
+                    records.append({"category": category, "instance": o["instance"], "scene": index,
+                                    "skipped": net.failures.get(o["slot"], "no crop")})
+                    continue
+                data = estimator.correspondences_of(obs, net, by_slot[o["slot"]], use_back=True)
+                rec = diagnose_object(data, o, info["maps"], estimator.solver_config)
+                records.append({"scene": index, **rec})
+            index += 1
+        return records, {**cache.settings, "cache_dir": str(cache.dir), "scenes": index, "rendered": cache.rendered}
+    finally:
+        cache.close()
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(prog="python -m perception.stereopose.diagnose", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--checkpoint", default=None, help="StereoPose checkpoint (default: the shipped one)")
+    parser.add_argument("--split", default="test", choices=("train", "test"))
+    parser.add_argument("--categories", nargs="+", default=["mug", "bottle"], choices=list(CATEGORIES))
+    parser.add_argument("--objects", type=int, nargs="+", default=[60],
+                        help="objects per category: one count for all, or one per --categories entry")
+    parser.add_argument("--seed", type=int, default=0, help="scene seed stream")
+    parser.add_argument("--image-size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
+    parser.add_argument("--spp", type=int, default=None)
+    parser.add_argument("--render", action="append", default=[], metavar="FIELD=VALUE",
+                        help="RenderConfig override (JSON value), e.g. denoise=false")
+    parser.add_argument("--min-pixels", type=int, default=100)
+    parser.add_argument("--max-scenes", type=int, default=2000, help="give up on a category after this many scenes")
+    parser.add_argument("--solver", action="append", default=[], metavar="FIELD=VALUE",
+                        help="SolverConfig override (JSON value), e.g. max_rescale=0.5")
+    parser.add_argument("--threads", type=int, default=1, help="torch / drjit threads")
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--out", type=Path, default=Path("results/stereopose_diagnose/diagnose.json"))
+    args = parser.parse_args(argv)
+    counts = args.objects * len(args.categories) if len(args.objects) == 1 else args.objects
+    if len(counts) != len(args.categories) or min(counts) < 1:
+        parser.error(f"--objects takes one count >= 1 or one per category ({len(args.categories)}), got {args.objects}")
+    import drjit
+    import torch
+
+    from perception.stereopose.estimator import StereoPoseEstimator
+    from perception.stereopose.scene_cache import parse_render_overrides
+    from perception.stereopose.validate import parse_overrides
+
+    render = parse_render_overrides(args.render)
+
+    torch.set_num_threads(args.threads)
+    drjit.set_thread_count(args.threads)
+    estimator = StereoPoseEstimator(args.checkpoint, device=args.device, solver=parse_overrides(args.solver))
+    start = time.perf_counter()
+    result: dict = {"command": "python -m perception.stereopose.diagnose " + " ".join(argv or _argv()),
+                    "checkpoint": str(estimator.checkpoint), "split": args.split, "seed": args.seed,
+                    "solver": {k: v for k, v in vars(estimator.solver_config).items()}, "categories": {}}
+    for category, n in zip(args.categories, counts):
+        records, settings = diagnose_category(estimator, category, n, args.split, args.seed, args.image_size,
+                                              args.spp, args.min_pixels, args.max_scenes, render)
+        measured = [r for r in records if "skipped" not in r]
+        summary = summarize_category(measured, estimator.solver_config.max_rescale)
+        summary["skipped"] = len(records) - len(measured)
+        result["categories"][category] = {"summary": summary, "render": settings, "records": records}
+        print("\n".join(report_lines(category, summary)), flush=True)
+    result["wall_s"] = time.perf_counter() - start
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=1, default=_plain) + "\n")
+    print(f"wrote {args.out} ({result['wall_s']:.0f} s)")
+    return result
+
+
+def _argv() -> list[str]:
+    import sys
+    return sys.argv[1:]
+
+
+def _plain(value):
+    if isinstance(value, (np.generic,)):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, tuple):
+        return list(value)
+    raise TypeError(f"not JSON-serialisable: {type(value).__name__}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,164 @@
+"""Rendered env scenes cached on disk, so diagnosis and threshold grids reuse one set of renders.
+
+    source = SceneSource(split="train", categories=("mug",), seed=VALIDATION_SEED)
+    cache = SceneCache(source)                 # under $TGRASP_CACHE_DIR/stereopose_scenes/<key>/
+    obs, info = cache.scene(7)                 # rendered once, then read back
+
+Scene `index` is the env reset with seed `scene_seed(source.seed, index)` (a 32-bit value of
+SeedSequence([seed, index]), as eval.bench_config does for the benchmark). The key hashes the
+source and the env renderer's RenderConfig, so renders made under other render settings (e.g.
+denoising on or off) are never mixed. Each scene file holds the observation arrays, the per-object
+truth of `info["objects"]` and, when the source asks for them, `info["maps"]`.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from assets.cache import cache_dir
+
+VALIDATION_SEED = 130013
+"""Scene seed stream of the validation scenes (train-split instances). The training crops come
+from perception.datagen, whose scene i uses Generator(SeedSequence([0, i])) (two entropy words);
+env scenes use SeedSequence(one 32-bit word), whose generator equals that only for the word 0 and
+scene 0 (and the env also samples object counts differently), so validation scenes are not
+training scenes; the stream also differs from the benchmark's and the diagnosis' (seed 0)."""
+OBJECT_KEYS = ("slot", "category", "instance", "R", "t", "extents", "handle_visible", "visible_fraction", "pixels")
+
+
+def scene_seed(seed: int, index: int) -> int:
+    """The env seed of scene `index` of stream `seed` (32 bits of SeedSequence([seed, index]))."""
+    return int(np.random.SeedSequence([int(seed), int(index)]).generate_state(1)[0])
+
+
+@dataclass(frozen=True)
+class SceneSource:
+    """Which env scenes to render: split, categories, seed stream, image size, spp, maps."""
+
+    split: str = "train"
+    categories: tuple[str, ...] = ("mug",)
+    seed: int = VALIDATION_SEED
+    image_size: tuple[int, int] = (640, 480)
+    spp: int | None = None
+    """Samples per pixel (None: the env's default)."""
+    num_objects: tuple[int, int] = (1, 4)
+    ground_truth_maps: bool = False
+    render: tuple[tuple[str, object], ...] = ()
+    """RenderConfig field overrides ((name, value), ...) on top of the env's, e.g. the settings a
+    checkpoint was trained on; a ValueError names an unknown field."""
+
+    def env_kwargs(self) -> dict:
+        kwargs = {"categories": list(self.categories), "split": self.split, "num_objects": list(self.num_objects),
+                  "image_size": list(self.image_size), "depth_sensor": "none",
+                  "ground_truth_maps": self.ground_truth_maps}
+        if self.spp is not None:
+            kwargs["spp"] = int(self.spp)
+        return kwargs
+
+
+def render_settings(env) -> dict:
+    """The env renderer's settings (RenderConfig fields and the Mitsuba backend), JSON-ready."""
+    renderer = env.unwrapped.renderer
+    config = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(renderer.config).items()}
+    return {"render_config": config, "backend": renderer.backend}
+
+
+def parse_render_overrides(items: list[str]) -> tuple[tuple[str, object], ...]:
+    """['field=json', ...] -> sorted ((field, value), ...) for SceneSource.render (checked when used)."""
+    out = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or not name:
+            raise ValueError(f"render override {item!r} must be FIELD=VALUE, e.g. denoise=false")
+        try:
+            out[name] = json.loads(text)
+        except json.JSONDecodeError:
+            out[name] = text
+    return tuple(sorted(out.items()))
+
+
+def override_render_config(env, overrides: dict) -> None:
+    """Give `env` a renderer whose RenderConfig is the env's with `overrides` (same sensor and backend)."""
+    from envs.renderer import StereoRenderer
+
+    renderer = env.unwrapped.renderer
+    known = {f.name for f in fields(renderer.config)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise ValueError(f"unknown RenderConfig field(s) {unknown}; known: {sorted(known)}")
+    env.unwrapped.renderer = StereoRenderer(replace(renderer.config, **overrides), sensor=renderer.sensor,
+                                            backend=renderer.backend)
+
+
+class SceneCache:
+    """Renders scenes of `source` on first use and stores them under the cache directory."""
+
+    def __init__(self, source: SceneSource, root: Path | None = None):
+        from envs.transparent_grasp_env import TransparentGraspEnv
+
+        self.source = source
+        self.env = TransparentGraspEnv(**source.env_kwargs())
+        if source.render:
+            override_render_config(self.env, dict(source.render))
+        self.settings = {"source": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(source).items()},
+                         **render_settings(self.env)}
+        key = hashlib.sha256(json.dumps(self.settings, sort_keys=True).encode()).hexdigest()[:16]
+        self.dir = (Path(root) if root is not None else cache_dir("stereopose_scenes")) / key
+        self.dir.mkdir(parents=True, exist_ok=True)
+        (self.dir / "settings.json").write_text(json.dumps(self.settings, indent=1))
+        self.rendered = 0
+        """Scenes this instance had to render (the others were read from disk)."""
+
+    def path(self, index: int) -> Path:
+        return self.dir / f"scene-{index:05d}.npz"
+
+    def scene(self, index: int) -> tuple[dict, dict]:
+        """(observation dict, info with 'objects' [and 'maps']) of scene `index`."""
+        path = self.path(index)
+        if path.exists():
+            return load_scene(path)
+        obs, info = self.env.reset(seed=scene_seed(self.source.seed, index))
+        save_scene(path, obs, info)
+        self.rendered += 1
+        return load_scene(path)
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def save_scene(path: Path, obs: dict, info: dict) -> None:
+    """Write obs arrays, object truth (JSON) and maps (if any) atomically to `path` (.npz)."""
+    arrays = {f"obs/{k}": np.asarray(v) for k, v in obs.items()}
+    arrays.update({f"maps/{k}": np.asarray(v) for k, v in info.get("maps", {}).items()})
+    objects = [{k: (np.asarray(o[k]).tolist() if isinstance(o[k], np.ndarray) else o[k]) for k in OBJECT_KEYS}
+               for o in info["objects"]]
+    arrays["objects_json"] = np.frombuffer(json.dumps(objects, default=_json_default).encode(), np.uint8)
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    np.savez_compressed(tmp, **arrays)
+    os.replace(tmp, path)
+
+
+def load_scene(path: Path) -> tuple[dict, dict]:
+    """Inverse of `save_scene`: (obs, info) with R, t, extents as arrays."""
+    with np.load(path) as data:
+        obs = {k[4:]: data[k] for k in data.files if k.startswith("obs/")}
+        maps = {k[5:]: data[k] for k in data.files if k.startswith("maps/")}
+        objects = json.loads(data["objects_json"].tobytes().decode())
+    for o in objects:
+        for k in ("R", "t", "extents"):
+            o[k] = np.asarray(o[k], np.float64)
+    info = {"objects": objects}
+    if maps:
+        info["maps"] = maps
+    return obs, info
+
+
+def _json_default(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"cannot store {type(value).__name__} in a scene file")
