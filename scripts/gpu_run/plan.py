@@ -38,7 +38,7 @@ class RunPlan:
     """Side of the stored crops: the paper's network input, so no resampling."""
     min_pixels: int = 150
     num_objects: tuple[int, int] = (2, 5)
-    scenes_per_shard: int = 32
+    scenes_per_shard: int = 16
     instances: int | None = None
     """Instances per category (None: all of the split)."""
     test_scenes: int = 40
