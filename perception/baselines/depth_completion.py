@@ -16,11 +16,11 @@ import cv2
 import numpy as np
 import torch
 
-from perception.baselines.checkpoint import CHECKPOINT_ROOT, load_checkpoint, read_train_info
+from perception.training.checkpoint import CHECKPOINT_ROOT, load_checkpoint, read_train_info
 from perception.baselines.depth_frames import downsample_nearest
 from perception.baselines.dfnet import DFNet
 from perception.baselines.dfnet_config import DFNetConfig
-from perception.train_cli import resolve_device
+from perception.training.device import resolve_device
 from perception.stereopose.preprocess import normalize_rgb
 
 DFNET_CHECKPOINT = CHECKPOINT_ROOT / "dfnet"

@@ -1,7 +1,7 @@
 """DFNet (depth completion) configuration: dataclasses with a docstring per field, presets.
 
     cfg = get_dfnet_config("cpu")                 # or "paper"
-    cfg = apply_overrides(cfg, ["train.lr=3e-4"])  # perception.baselines.config_io
+    cfg = apply_overrides(cfg, ["train.lr=3e-4"])  # perception.training.config
 
 Depth clip range [0.25, 1.3] m: our camera is 0.45–0.75 m from the table centre at 30–65°
 elevation, and the glassware of 40 sampled scenes lay 0.28–0.88 m away (TransCG's [0.3, 1.0] m
@@ -11,7 +11,9 @@ backdrop pixels are clipped to 1.3 m in input and target alike.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
+from perception.training.config import RunConfig, TrainConfig, preset
 
 
 @dataclass
@@ -69,53 +71,28 @@ class DepthDataConfig:
     """Shards decoded and mixed together by one loader worker."""
 
 
-@dataclass
-class DFNetTrainConfig:
-    """Optimisation schedule."""
-
-    batch_size: int = 8
-    """Frames per step."""
-    lr: float = 1e-3
-    """Adam learning rate (TransCG: 1e-3)."""
-    lr_milestones: tuple[float, ...] = (0.5, 0.8)
-    """Fractions of the total steps at which the learning rate is multiplied by `lr_gamma`."""
-    lr_gamma: float = 0.2
-    """Step-decay factor."""
-    steps: int = 20000
-    """Total optimisation steps (overridden by --steps / --epochs)."""
-    grad_clip: float = 5.0
-    """Max global gradient norm (0 = none)."""
-    log_every: int = 20
-    """Steps between loss-log lines."""
-    checkpoint_every: int = 500
-    """Steps between checkpoints and loss-curve plots."""
-    val_every: int = 500
-    """Steps between validation passes when --val-data is given."""
-    val_batches: int = 8
-    """Batches per validation pass."""
-    workers: int = 1
-    """DataLoader worker processes."""
+DFNET_TRAIN = partial(TrainConfig, batch_size=8, lr=1e-3, lr_milestones=(0.5, 0.8), lr_gamma=0.2, steps=20000,
+                      grad_clip=5.0, checkpoint_every=500, val_every=500, val_batches=8)
+"""DFNet's schedule defaults (TransCG: lr 1e-3); keyword arguments override them."""
 
 
 @dataclass
-class DFNetConfig:
+class DFNetConfig(RunConfig):
     """Everything that defines a DFNet model and its training."""
 
-    name: str = "paper"
-    """Preset the config started from."""
     model: DFNetModelConfig = field(default_factory=DFNetModelConfig)
     """Network shape and depth range."""
     loss: DepthLossConfig = field(default_factory=DepthLossConfig)
     """Loss weights."""
     data: DepthDataConfig = field(default_factory=DepthDataConfig)
     """Loader settings."""
-    train: DFNetTrainConfig = field(default_factory=DFNetTrainConfig)
+    train: TrainConfig = field(default_factory=DFNET_TRAIN)
     """Optimisation schedule."""
 
 
 def paper_dfnet_config() -> DFNetConfig:
     """TransCG-like: about 1 M parameters at 320 x 240, batch 16 (meant for a GPU)."""
-    return DFNetConfig(name="paper", train=DFNetTrainConfig(batch_size=16, steps=20000))
+    return DFNetConfig(name="paper", train=DFNET_TRAIN(batch_size=16))
 
 
 def cpu_dfnet_config() -> DFNetConfig:
@@ -123,14 +100,11 @@ def cpu_dfnet_config() -> DFNetConfig:
     (features at half resolution, a full-resolution head), trained on 160 x 128 crops of the
     320 x 240 frames, batch 8, 2000 steps (see `python -m perception.baselines.step_time`)."""
     return DFNetConfig(name="cpu", model=DFNetModelConfig(stem_stride=2), data=DepthDataConfig(train_crop=(160, 128)),
-                       train=DFNetTrainConfig(batch_size=8, steps=2000, checkpoint_every=250, val_every=250,
-                                              log_every=10))
+                       train=DFNET_TRAIN(steps=2000, checkpoint_every=250, val_every=250, log_every=10))
 
 
 DFNET_PRESETS = {"paper": paper_dfnet_config, "cpu": cpu_dfnet_config}
 
 
 def get_dfnet_config(name: str) -> DFNetConfig:
-    if name not in DFNET_PRESETS:
-        raise ValueError(f"unknown DFNet config {name!r}; expected one of {', '.join(DFNET_PRESETS)}")
-    return DFNET_PRESETS[name]()
+    return preset(DFNET_PRESETS, name, "DFNet config")

@@ -5,6 +5,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
+
+from perception.training.config import RunConfig, TrainConfig, preset
 
 
 @dataclass
@@ -53,47 +56,21 @@ class KeyPoseDataConfig:
     """Shards decoded and mixed together by one loader worker."""
 
 
-@dataclass
-class KeyPoseTrainConfig:
-    """Optimisation schedule."""
-
-    batch_size: int = 32
-    """Samples per step."""
-    lr: float = 1e-3
-    """Adam learning rate."""
-    lr_milestones: tuple[float, ...] = (0.6, 0.85)
-    """Fractions of the steps at which the learning rate is multiplied by `lr_gamma`."""
-    lr_gamma: float = 0.3
-    """Step-decay factor."""
-    steps: int = 30000
-    """Total optimisation steps (overridden by --steps / --epochs)."""
-    grad_clip: float = 10.0
-    """Max global gradient norm (0 = none)."""
-    log_every: int = 20
-    """Steps between loss-log lines."""
-    checkpoint_every: int = 1000
-    """Steps between checkpoints and loss-curve plots."""
-    val_every: int = 1000
-    """Steps between validation passes when --val-data is given."""
-    val_batches: int = 10
-    """Batches per validation pass."""
-    workers: int = 1
-    """DataLoader worker processes."""
+KEYPOSE_TRAIN = partial(TrainConfig, lr=1e-3, steps=30000)
+"""KeyPose's schedule defaults; keyword arguments override them."""
 
 
 @dataclass
-class KeyPoseConfig:
+class KeyPoseConfig(RunConfig):
     """Everything that defines a KeyPose-style model and its training."""
 
-    name: str = "paper"
-    """Preset the config started from."""
     model: KeyPoseModelConfig = field(default_factory=KeyPoseModelConfig)
     """Network shape."""
     loss: KeyPoseLossConfig = field(default_factory=KeyPoseLossConfig)
     """Loss weights."""
     data: KeyPoseDataConfig = field(default_factory=KeyPoseDataConfig)
     """Normalisation and augmentation."""
-    train: KeyPoseTrainConfig = field(default_factory=KeyPoseTrainConfig)
+    train: TrainConfig = field(default_factory=KEYPOSE_TRAIN)
     """Optimisation schedule."""
 
 
@@ -106,7 +83,7 @@ def cpu_keypose_config() -> KeyPoseConfig:
     """For 2 CPU cores: 128 px crops, width 48, eight dilated blocks, batch 16, 4000 steps (see
     `python -m perception.baselines.step_time`)."""
     model = KeyPoseModelConfig(crop_size=128, width=48, dilations=(1, 2, 4, 8, 1, 2, 4, 8), head_channels=48)
-    train = KeyPoseTrainConfig(batch_size=16, steps=4000, checkpoint_every=500, val_every=500)
+    train = KEYPOSE_TRAIN(batch_size=16, steps=4000, checkpoint_every=500, val_every=500)
     return KeyPoseConfig(name="cpu", model=model, train=train)
 
 
@@ -114,6 +91,4 @@ KEYPOSE_PRESETS = {"paper": paper_keypose_config, "cpu": cpu_keypose_config}
 
 
 def get_keypose_config(name: str) -> KeyPoseConfig:
-    if name not in KEYPOSE_PRESETS:
-        raise ValueError(f"unknown KeyPose config {name!r}; expected one of {', '.join(KEYPOSE_PRESETS)}")
-    return KEYPOSE_PRESETS[name]()
+    return preset(KEYPOSE_PRESETS, name, "KeyPose config")

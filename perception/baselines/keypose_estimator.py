@@ -17,8 +17,8 @@ import torch
 
 from assets import CATEGORIES
 from perception.api import Observation, PoseEstimate, PoseEstimator
-from perception.baselines.checkpoint import CHECKPOINT_ROOT, CheckpointError, load_checkpoint
-from perception.train_cli import resolve_device
+from perception.training.checkpoint import CHECKPOINT_ROOT, CheckpointError, load_checkpoint
+from perception.training.device import resolve_device
 from perception.baselines.keypoints import keypoint_counts
 from perception.baselines.keypose_config import KeyPoseConfig
 from perception.baselines.keypose_data import stereo_input

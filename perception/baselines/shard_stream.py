@@ -15,9 +15,9 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from torch.utils.data import DataLoader, IterableDataset, get_worker_info
+from torch.utils.data import IterableDataset, get_worker_info
 
-from perception.stereopose.data import collate, make_loader
+from perception.training.batches import collate, endless, make_loader
 
 Arrays = dict[str, np.ndarray]
 LoadFn = Callable[[Path, int], Arrays]
@@ -84,13 +84,3 @@ class ShardStream(IterableDataset):
                     continue
                 yield sample
 
-
-def endless(loader: DataLoader):
-    """Iterate a loader over a repeating stream, restarting it if it ever ends."""
-    while True:
-        yielded = False
-        for batch in loader:
-            yielded = True
-            yield batch
-        if not yielded:
-            raise RuntimeError("the training stream is empty")

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from perception.training.config import RunConfig, TrainConfig, preset
+
 
 @dataclass
 class SPDModelConfig:
@@ -86,47 +88,17 @@ class SPDDataConfig:
 
 
 @dataclass
-class SPDTrainConfig:
-    """Optimisation schedule."""
-
-    batch_size: int = 32
-    """Samples per step (SPD: 32)."""
-    lr: float = 1e-4
-    """Adam learning rate (SPD: 1e-4)."""
-    lr_milestones: tuple[float, ...] = (0.6, 0.85)
-    """Fractions of the steps at which the learning rate is multiplied by `lr_gamma`."""
-    lr_gamma: float = 0.3
-    """Step-decay factor."""
-    steps: int = 40000
-    """Total optimisation steps (overridden by --steps / --epochs)."""
-    grad_clip: float = 10.0
-    """Max global gradient norm (0 = none)."""
-    log_every: int = 20
-    """Steps between loss-log lines."""
-    checkpoint_every: int = 1000
-    """Steps between checkpoints and loss-curve plots."""
-    val_every: int = 1000
-    """Steps between validation passes when --val-data is given."""
-    val_batches: int = 10
-    """Batches per validation pass."""
-    workers: int = 1
-    """DataLoader worker processes."""
-
-
-@dataclass
-class SPDConfig:
+class SPDConfig(RunConfig):
     """Everything that defines an SPD-style model and its training."""
 
-    name: str = "paper"
-    """Preset the config started from."""
     model: SPDModelConfig = field(default_factory=SPDModelConfig)
     """Network shape."""
     loss: SPDLossConfig = field(default_factory=SPDLossConfig)
     """Loss weights."""
     data: SPDDataConfig = field(default_factory=SPDDataConfig)
     """Sampling and augmentation."""
-    train: SPDTrainConfig = field(default_factory=SPDTrainConfig)
-    """Optimisation schedule."""
+    train: TrainConfig = field(default_factory=TrainConfig)
+    """Optimisation schedule (the shared defaults are SPD's: batch 32, lr 1e-4, 40k steps)."""
 
 
 def paper_spd_config() -> SPDConfig:
@@ -141,7 +113,7 @@ def cpu_spd_config() -> SPDConfig:
     model = SPDModelConfig(crop_size=128, backbone_width=32, backbone_stride=16, psp_channels=256,
                            decoder_channels=(128, 64), n_points=256, n_prior_points=256, global_dim=512,
                            head_hidden=(256, 128))
-    train = SPDTrainConfig(batch_size=16, lr=1e-3, steps=3000, checkpoint_every=500, val_every=500)
+    train = TrainConfig(batch_size=16, lr=1e-3, steps=3000, checkpoint_every=500, val_every=500)
     return SPDConfig(name="cpu", model=model, train=train)
 
 
@@ -149,6 +121,4 @@ SPD_PRESETS = {"paper": paper_spd_config, "cpu": cpu_spd_config}
 
 
 def get_spd_config(name: str) -> SPDConfig:
-    if name not in SPD_PRESETS:
-        raise ValueError(f"unknown SPD config {name!r}; expected one of {', '.join(SPD_PRESETS)}")
-    return SPD_PRESETS[name]()
+    return preset(SPD_PRESETS, name, "SPD config")

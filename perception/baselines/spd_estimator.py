@@ -21,8 +21,8 @@ import torch
 
 from assets import CATEGORIES
 from perception.api import Observation, PoseEstimate, PoseEstimator
-from perception.baselines.checkpoint import CHECKPOINT_ROOT, load_checkpoint
-from perception.train_cli import resolve_device
+from perception.training.checkpoint import CHECKPOINT_ROOT, load_checkpoint
+from perception.training.device import resolve_device
 from perception.baselines.depth_completion import DFNET_CHECKPOINT, DepthCompleter
 from perception.baselines.shard_stream import collate
 from perception.baselines.spd_config import SPDConfig

@@ -9,26 +9,21 @@ commit all but resume/.
 """
 from __future__ import annotations
 
-import argparse
-
 import torch
 
-from perception.train_cli import (add_common_arguments, command_line, resolve_device, set_threads,
-                                             shortcut_overrides, total_steps)
-from perception.baselines.config_io import apply_overrides
 from perception.baselines.depth_dataset import depth_stream
 from perception.baselines.depth_loss import DepthCompletionLoss
 from perception.baselines.depth_shards import read_depth_manifest
 from perception.baselines.dfnet import DFNet
 from perception.baselines.dfnet_config import DFNetConfig, get_dfnet_config
-from perception.baselines.shard_stream import endless, make_loader
-from perception.baselines.train_loop import LoopSpec, Schedule, run_training
+from perception.training.batches import LossFn, stream_batches, stream_validation
+from perception.training.cli import TrainCommand, train_main
+from perception.training.loop import ModelTraining, TrainRun
 
-MODULE = "perception.baselines.train_dfnet"
 CURVE_TERMS = ("total", "depth_mse", "normal", "object_rmse")
 
 
-def dfnet_loss(config: DFNetConfig) -> "callable":
+def dfnet_loss(config: DFNetConfig) -> LossFn:
     """(model, batch) -> loss terms; the batch holds rgb, raw, gt, objects, K (see depth_dataset)."""
     loss = DepthCompletionLoss(config.loss, config.model.depth_min, config.model.depth_max)
 
@@ -37,49 +32,25 @@ def dfnet_loss(config: DFNetConfig) -> "callable":
     return compute
 
 
-def main(argv: list[str] | None = None) -> dict:
-    p = argparse.ArgumentParser(prog=f"python -m {MODULE}", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_common_arguments(p)
-    args = p.parse_args(argv)
-    set_threads(args.threads)
-    config = apply_overrides(get_dfnet_config(args.config), shortcut_overrides(args))
-    t = config.train
-    manifest = read_depth_manifest(args.data)
-    steps = total_steps(args, t.steps, manifest.samples, t.batch_size)
-    device = resolve_device(args.device)
+def dfnet_training(run: TrainRun) -> ModelTraining:
+    """DFNet of `run.config` with its loss and frame stream."""
+    config = run.config
     loss = dfnet_loss(config)
+    open_stream = lambda root, **options: depth_stream(root, config.data, **options)  # noqa: E731
+    manifest = read_depth_manifest(run.data)
+    info = {"config": config.name, "data": manifest.spec(),
+            "val_data": read_depth_manifest(run.val_data).spec() if run.val_data else None}
+    return ModelTraining(title=f"DFNet '{config.name}'", model=DFNet(config.model), loss=loss,
+                         batches=stream_batches(open_stream, run), samples_per_epoch=manifest.samples,
+                         curve_terms=CURVE_TERMS, info=info, validate=stream_validation(open_stream, run, loss))
 
-    def batches(start_epoch: int):
-        stream = depth_stream(args.data, config.data, seed=args.seed, augment=True, repeat=True,
-                              start_epoch=start_epoch)
-        return endless(make_loader(stream, t.batch_size, t.workers))
 
-    validate = None
-    if args.val_data is not None:
-        def validate(model: DFNet) -> dict[str, float]:
-            stream = depth_stream(args.val_data, config.data, shuffle=False, max_samples=t.val_batches * t.batch_size)
-            sums, n = {}, 0
-            for batch in make_loader(stream, t.batch_size, 0):
-                terms = loss(model, {k: v.to(device) for k, v in batch.items()})
-                for k, v in terms.items():
-                    sums[k] = sums.get(k, 0.0) + float(v)
-                n += 1
-            return {k: v / max(n, 1) for k, v in sums.items()}
+COMMAND = TrainCommand(module="perception.baselines.train_dfnet", doc=__doc__, presets=get_dfnet_config,
+                       samples=lambda data, config: read_depth_manifest(data).samples, build=dfnet_training)
 
-    info = {"command": command_line(MODULE, argv), "config": config.name, "data": manifest.spec(),
-            "val_data": read_depth_manifest(args.val_data).spec() if args.val_data else None}
-    spec = LoopSpec(title=f"DFNet '{config.name}'", model=DFNet(config.model), config=config, loss=loss,
-                    batches=batches, samples_per_epoch=manifest.samples, out=args.out, steps=steps,
-                    schedule=Schedule(t.lr, t.lr_milestones, t.lr_gamma, t.grad_clip, t.log_every,
-                                      t.checkpoint_every, t.val_every),
-                    curve_terms=CURVE_TERMS, info=info, validate=validate, device=device, resume=args.resume,
-                    progress=not args.no_progress, seed=args.seed)
-    result = run_training(spec)
-    print(f"trained {result['steps']} steps ({result['epochs']:.2f} epochs) in {result['wall_time_s']:.0f} s "
-          f"({result['step_time_s']:.2f} s/step) on {result['device']}; final: "
-          + ", ".join(f"{k} {v:.4g}" for k, v in result["final_losses"].items()) + f"; checkpoint in {args.out}")
-    return result
+
+def main(argv: list[str] | None = None) -> dict:
+    return train_main(COMMAND, argv)
 
 
 if __name__ == "__main__":

@@ -11,79 +11,52 @@ resume/state.pt}; commit all but resume/.
 """
 from __future__ import annotations
 
-import argparse
-
 import torch
 
-from perception.train_cli import (add_common_arguments, command_line, resolve_device, set_threads,
-                                             shortcut_overrides, total_steps)
-from perception.baselines.config_io import apply_overrides
-from perception.baselines.shard_stream import endless, make_loader
 from perception.baselines.spd_config import get_spd_config
 from perception.baselines.spd_data import spd_stream
 from perception.baselines.spd_loss import SPDLoss
 from perception.baselines.spd_model import SPDNet
-from perception.baselines.train_loop import LoopSpec, Schedule, run_training
+from perception.training.batches import LossFn, stream_batches, stream_validation
+from perception.training.cli import TrainCommand, train_main
+from perception.training.loop import ModelTraining, TrainRun
 
-MODULE = "perception.baselines.train_spd"
 CURVE_TERMS = ("total", "corr", "chamfer", "entropy", "deform")
 
 
-def spd_loss_fn(loss: SPDLoss):
+def spd_loss_fn(loss: SPDLoss) -> LossFn:
     """(model, batch) -> loss terms."""
     def compute(model: SPDNet, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         return loss(model.forward_batch(batch), batch)
     return compute
 
 
-def main(argv: list[str] | None = None) -> dict:
-    p = argparse.ArgumentParser(prog=f"python -m {MODULE}", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_common_arguments(p)
-    args = p.parse_args(argv)
-    set_threads(args.threads)
-    config = apply_overrides(get_spd_config(args.config), shortcut_overrides(args))
-    t = config.train
-    _, manifest = spd_stream(args.data, config)
-    steps = total_steps(args, t.steps, manifest.samples, t.batch_size)
-    device = resolve_device(args.device)
+def nocs_l1(model: SPDNet, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """Validation figure: mean L1 norm of the NOCS error of the points."""
+    return {"nocs_l1": (model.forward_batch(batch)["nocs"] - batch["nocs"]).abs().sum(-1).mean()}
+
+
+def spd_training(run: TrainRun) -> ModelTraining:
+    """The SPD network of `run.config` with its loss and crop-shard stream."""
+    config = run.config
     loss = spd_loss_fn(SPDLoss(config.loss))
+    open_stream = lambda root, **options: spd_stream(root, config, **options)[0]  # noqa: E731
+    manifest = spd_stream(run.data, config)[1]
+    info = {"config": config.name, "data": manifest.spec(),
+            "val_data": spd_stream(run.val_data, config)[1].spec() if run.val_data else None,
+            "depth": "left_depth (exact) with corrupt_depth augmentation"}
+    return ModelTraining(title=f"SPD '{config.name}'", model=SPDNet(config.model), loss=loss,
+                         batches=stream_batches(open_stream, run), samples_per_epoch=manifest.samples,
+                         curve_terms=CURVE_TERMS, info=info,
+                         validate=stream_validation(open_stream, run, loss, extra=nocs_l1))
 
-    def batches(start_epoch: int):
-        stream, _ = spd_stream(args.data, config, seed=args.seed, augment=True, repeat=True, start_epoch=start_epoch)
-        return endless(make_loader(stream, t.batch_size, t.workers))
 
-    validate, val_spec = None, None
-    if args.val_data is not None:
-        val_spec = spd_stream(args.val_data, config)[1].spec()
+COMMAND = TrainCommand(module="perception.baselines.train_spd", doc=__doc__, presets=get_spd_config,
+                       samples=lambda data, config: spd_stream(data, config)[1].samples, build=spd_training)
 
-        def validate(model: SPDNet) -> dict[str, float]:
-            stream, _ = spd_stream(args.val_data, config, seed=args.seed, shuffle=False,
-                                   max_samples=t.val_batches * t.batch_size)
-            sums, n = {}, 0
-            for batch in make_loader(stream, t.batch_size, 0):
-                batch = {k: v.to(device) for k, v in batch.items()}
-                out = model.forward_batch(batch)
-                terms = loss(model, batch)
-                terms["nocs_l1"] = (out["nocs"] - batch["nocs"]).abs().sum(-1).mean()
-                for k, v in terms.items():
-                    sums[k] = sums.get(k, 0.0) + float(v)
-                n += 1
-            return {k: v / max(n, 1) for k, v in sums.items()}
 
-    info = {"command": command_line(MODULE, argv), "config": config.name, "data": manifest.spec(),
-            "val_data": val_spec, "depth": "left_depth (exact) with corrupt_depth augmentation"}
-    spec = LoopSpec(title=f"SPD '{config.name}'", model=SPDNet(config.model), config=config, loss=loss,
-                    batches=batches, samples_per_epoch=manifest.samples, out=args.out, steps=steps,
-                    schedule=Schedule(t.lr, t.lr_milestones, t.lr_gamma, t.grad_clip, t.log_every,
-                                      t.checkpoint_every, t.val_every),
-                    curve_terms=CURVE_TERMS, info=info, validate=validate, device=device, resume=args.resume,
-                    progress=not args.no_progress, seed=args.seed)
-    result = run_training(spec)
-    print(f"trained {result['steps']} steps ({result['epochs']:.2f} epochs) in {result['wall_time_s']:.0f} s "
-          f"({result['step_time_s']:.2f} s/step) on {result['device']}; final: "
-          + ", ".join(f"{k} {v:.4g}" for k, v in result["final_losses"].items()) + f"; checkpoint in {args.out}")
-    return result
+def main(argv: list[str] | None = None) -> dict:
+    return train_main(COMMAND, argv)
 
 
 if __name__ == "__main__":

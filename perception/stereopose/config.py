@@ -1,7 +1,7 @@
 """StereoPose configuration: dataclasses with one docstring per field, JSON round-trip, presets.
 
     cfg = get_config("cpu")                       # or "paper"
-    cfg = apply_overrides(cfg, ["model.back_view=false", "train.lr=3e-4"])
+    cfg = apply_overrides(cfg, ["model.back_view=false", "train.lr=3e-4"])   # perception.training.config
     same = StereoPoseConfig.from_json(cfg.to_json())
 
 The three ablation switches of the paper are `model.back_view` (A), `model.parallax_attention`
@@ -9,10 +9,13 @@ The three ablation switches of the paper are `model.back_view` (A), `model.paral
 """
 from __future__ import annotations
 
-import dataclasses
-import json
-import typing
 from dataclasses import dataclass, field
+from functools import partial
+
+from perception.training.config import RunConfig, TrainConfig, apply_overrides, preset
+
+__all__ = ["ModelConfig", "LossConfig", "DataConfig", "StereoPoseTrainConfig", "StereoPoseConfig", "PRESETS",
+           "get_config", "apply_overrides", "validate_config"]
 
 
 @dataclass
@@ -109,112 +112,32 @@ class DataConfig:
 
 
 @dataclass
-class TrainConfig:
-    """Optimisation schedule."""
+class StereoPoseTrainConfig(TrainConfig):
+    """The shared schedule plus the warm-up of the epipolar term."""
 
-    batch_size: int = 32
-    """Samples per step (SPD: 32)."""
-    lr: float = 1e-4
-    """Adam learning rate (SPD: 1e-4)."""
-    lr_milestones: tuple[float, ...] = (0.6, 0.85)
-    """Fractions of the total steps at which the learning rate is multiplied by `lr_gamma`."""
-    lr_gamma: float = 0.3
-    """Step-decay factor."""
-    steps: int = 60000
-    """Total optimisation steps (overridden by --steps / --epochs)."""
     epipolar_start: float = 0.2
     """Fraction of the steps trained without the epipolar term (warm-up: the soft NOCS matches are
     meaningless, and their 1/tau-sharp gradients dominate, until the maps have formed)."""
     epipolar_ramp: float = 0.1
     """Fraction of the steps over which the epipolar weight then ramps linearly to full."""
-    grad_clip: float = 10.0
-    """Max global gradient norm (0 = no clipping)."""
-    checkpoint_every: int = 1000
-    """Steps between checkpoints (and loss-curve plots)."""
-    log_every: int = 20
-    """Steps between loss-log lines (means over the interval)."""
-    val_every: int = 2000
-    """Steps between validation passes when --val-data is given."""
-    val_batches: int = 20
-    """Batches per validation pass."""
-    workers: int = 1
-    """DataLoader worker processes."""
+
+
+STEREOPOSE_TRAIN = partial(StereoPoseTrainConfig, steps=60000, val_every=2000, val_batches=20)
+"""StereoPose's schedule defaults (SPD's batch 32 and lr 1e-4); keyword arguments override them."""
 
 
 @dataclass
-class StereoPoseConfig:
+class StereoPoseConfig(RunConfig):
     """Everything that defines a StereoPose model and its training."""
 
-    name: str = "paper"
-    """Preset name the config started from."""
     model: ModelConfig = field(default_factory=ModelConfig)
     """Network shape and ablation switches A, B."""
     loss: LossConfig = field(default_factory=LossConfig)
     """Loss weights and ablation switch C."""
     data: DataConfig = field(default_factory=DataConfig)
     """Loader settings."""
-    train: TrainConfig = field(default_factory=TrainConfig)
-    """Optimisation schedule."""
-
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
-
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=2)
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "StereoPoseConfig":
-        """Inverse of `to_dict`; unknown keys raise ValueError, missing keys take defaults."""
-        return from_dict(cls, data, "config")
-
-    @classmethod
-    def from_json(cls, text: str) -> "StereoPoseConfig":
-        return cls.from_dict(json.loads(text))
-
-
-def from_dict(cls, data: dict, where: str = "config"):
-    if not isinstance(data, dict):
-        raise ValueError(f"{where}: expected an object, got {type(data).__name__}")
-    hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - names)
-    if unknown:
-        raise ValueError(f"{where}: unknown field(s) {unknown}; known: {sorted(names)}")
-    values = {}
-    for name, value in data.items():
-        kind = hints[name]
-        if dataclasses.is_dataclass(kind):
-            values[name] = from_dict(kind, value, f"{where}.{name}")
-        else:
-            values[name] = _coerce(kind, value, f"{where}.{name}")
-    return cls(**values)
-
-
-def _coerce(kind, value, where: str):
-    origin = typing.get_origin(kind)
-    if origin is tuple:
-        if not isinstance(value, (list, tuple)):
-            raise ValueError(f"{where}: expected a list, got {value!r}")
-        args = typing.get_args(kind)
-        item = args[0]
-        return tuple(_coerce(item, v, where) for v in value)
-    if kind is bool:
-        if not isinstance(value, bool):
-            raise ValueError(f"{where}: expected true/false, got {value!r}")
-        return value
-    if kind is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ValueError(f"{where}: expected an integer, got {value!r}")
-        return value
-    if kind is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"{where}: expected a number, got {value!r}")
-        return float(value)
-    if kind is str:
-        if not isinstance(value, str):
-            raise ValueError(f"{where}: expected a string, got {value!r}")
-        return value
-    raise TypeError(f"{where}: unsupported field type {kind}")
+    train: StereoPoseTrainConfig = field(default_factory=STEREOPOSE_TRAIN)
+    """Optimisation schedule and epipolar warm-up."""
 
 
 def paper_config() -> StereoPoseConfig:
@@ -234,8 +157,7 @@ def cpu_config() -> StereoPoseConfig:
                         decoder_channels=(128, 64), feature_stride=4, feature_channels=32,
                         attention_channels=32, n_prior_points=256, n_sample_points=256,
                         local_dim=32, global_dim=256, head_hidden=(256, 128))
-    train = TrainConfig(batch_size=16, lr=1e-3, lr_milestones=(0.6, 0.85), lr_gamma=0.3,
-                        steps=6000, checkpoint_every=500, log_every=20, val_every=500, val_batches=10)
+    train = STEREOPOSE_TRAIN(batch_size=16, lr=1e-3, steps=6000, checkpoint_every=500, val_every=500, val_batches=10)
     return StereoPoseConfig(name="cpu", model=model, train=train)
 
 
@@ -244,25 +166,7 @@ PRESETS = {"paper": paper_config, "cpu": cpu_config}
 
 def get_config(name: str) -> StereoPoseConfig:
     """A fresh preset by name ('paper', 'cpu')."""
-    if name not in PRESETS:
-        raise ValueError(f"unknown config {name!r}; expected one of {', '.join(PRESETS)}")
-    return PRESETS[name]()
-
-
-def apply_overrides(config: StereoPoseConfig, overrides: list[str]) -> StereoPoseConfig:
-    """A copy of `config` with 'section.field=JSON' overrides applied (e.g. 'train.lr=3e-4')."""
-    data = config.to_dict()
-    for item in overrides:
-        key, sep, raw = item.partition("=")
-        path = key.strip().split(".")
-        if not sep or len(path) != 2 or path[0] not in data or path[1] not in data[path[0]]:
-            raise ValueError(f"override {item!r} must be 'section.field=value' with an existing field")
-        try:
-            value = json.loads(raw)
-        except json.JSONDecodeError:
-            value = raw  # a bare string such as model.valid_mask=hard
-        data[path[0]][path[1]] = value
-    return StereoPoseConfig.from_dict(data)
+    return preset(PRESETS, name, "config")
 
 
 def validate_config(config: StereoPoseConfig) -> None:

@@ -15,14 +15,14 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import torch
-from torch.utils.data import DataLoader, IterableDataset, get_worker_info
+from torch.utils.data import IterableDataset, get_worker_info
 
 from assets import CATEGORIES
 from perception.stereopose.config import StereoPoseConfig
 from perception.stereopose.preprocess import (colour_jitter, nearest_source_index, normalize_rgb,
                                               pixels_to_uv, resize_rgb_area, sample_mask_pixels)
 from perception.stereopose.shards import NOCS_DIVISOR, load_shard, read_manifest
+from perception.training.batches import collate, make_loader  # noqa: F401  (the loader of these samples)
 
 VIEWS = ("left", "right")
 SURFACES = ("front", "back")
@@ -130,21 +130,3 @@ class ShardDataset(IterableDataset):
             warnings.warn(f"{self.manifest.shards[g].path.name}: skipped {n} samples with masks under "
                           f"{self.config.data.min_mask_pixels} pixels", stacklevel=2)
 
-
-def collate(samples: list[dict[str, np.ndarray]]) -> dict[str, torch.Tensor]:
-    """Stack samples into a batch: arrays gain a leading B axis; scalars become (B,) tensors."""
-    if not samples:
-        raise ValueError("cannot collate an empty list of samples")
-    return {key: torch.from_numpy(np.stack([np.asarray(s[key]) for s in samples])) for key in samples[0]}
-
-
-def make_loader(dataset: IterableDataset, batch_size: int, workers: int = 0) -> DataLoader:
-    """A DataLoader over `dataset` (a ShardDataset or a baselines ShardStream) with `collate` (last partial
-    batch kept)."""
-    return DataLoader(dataset, batch_size=batch_size, num_workers=workers, collate_fn=collate,
-                      persistent_workers=False, pin_memory=torch.cuda.is_available())
-
-
-def batch_to(batch: dict[str, torch.Tensor], device: torch.device | str) -> dict[str, torch.Tensor]:
-    """The batch on `device` (non-blocking copies)."""
-    return {k: v.to(device, non_blocking=True) for k, v in batch.items()}

@@ -18,16 +18,11 @@ import torch
 
 from assets import CATEGORIES
 from perception.stereopose.checkpoint import load_model
-from perception.stereopose.data import ShardDataset, batch_to, make_loader
+from perception.stereopose.data import ShardDataset, make_loader
 from perception.stereopose.losses import StereoPoseLoss
 from perception.stereopose.model import StereoPoseNet
-
-
-def resolve_device(name: str = "auto") -> torch.device:
-    """'auto' -> CUDA when available, else CPU; otherwise torch.device(name)."""
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
+from perception.training.device import resolve_device
+from perception.training.batches import batch_to
 
 
 @torch.no_grad()

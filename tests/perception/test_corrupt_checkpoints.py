@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from perception import CheckpointError
-from perception.baselines.checkpoint import load_checkpoint, save_checkpoint
+from perception.training.checkpoint import load_checkpoint, save_checkpoint
 from perception.baselines.spd_config import SPDConfig
 from perception.baselines.spd_model import SPDNet
 from perception.stereopose.checkpoint import load_model

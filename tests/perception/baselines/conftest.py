@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from perception.baselines.config_io import apply_overrides
+from perception.training.config import apply_overrides
 from perception.baselines.dfnet_config import get_dfnet_config
 from perception.baselines.keypose_config import get_keypose_config
 from perception.baselines.spd_config import get_spd_config
@@ -75,7 +75,7 @@ def tiny_checkpoints(tmp_path_factory, crop_shards) -> dict[str, Path]:
     """Random-weight checkpoints of the tiny configs: {'dfnet', 'spd', 'keypose'} -> directory."""
     import torch
 
-    from perception.baselines.checkpoint import save_checkpoint
+    from perception.training.checkpoint import save_checkpoint
     from perception.baselines.dfnet import DFNet
     from perception.baselines.spd_model import SPDNet
     from perception.baselines.train_keypose import keypose_model

@@ -3,8 +3,8 @@ import json
 import pytest
 import torch
 
-from perception.baselines.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from perception.baselines.config_io import apply_overrides, config_from_json, config_to_json
+from perception.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from perception.training.config import apply_overrides, config_from_json, config_to_json
 from perception.baselines.dfnet import DFNet
 from perception.baselines.dfnet_config import DFNetConfig
 from perception.baselines.keypose_config import KeyPoseConfig

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from perception import Observation, list_estimators, make_estimator
-from perception.baselines.checkpoint import CheckpointError
+from perception.training.checkpoint import CheckpointError
 from perception.baselines.depth_completion import DepthCompleter
 
 

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from perception.baselines import train_dfnet, train_keypose, train_spd
-from perception.baselines.checkpoint import CheckpointError
+from perception.training.checkpoint import CheckpointError
 from tests.perception.baselines.conftest import TINY_DFNET, TINY_KEYPOSE, TINY_SPD
 
 FAST = ["train.log_every=1", "train.val_every=2", "train.checkpoint_every=2", "train.val_batches=1"]

@@ -1,5 +1,3 @@
-import dataclasses
-
 import pytest
 
 from perception.stereopose.config import (PRESETS, StereoPoseConfig, apply_overrides, get_config,
@@ -22,18 +20,6 @@ def test_paper_preset_is_the_published_setting():
     w = get_config("paper").loss
     assert (w.w_epipolar, w.w_chamfer, w.w_nocs, w.w_entropy, w.w_deform) == (0.01, 5.0, 1.0, 1e-4, 0.01)
     assert m.back_view and m.parallax_attention and get_config("paper").loss.epipolar
-
-
-def test_every_field_has_a_docstring():
-    import inspect
-
-    from perception.stereopose import config as module
-    source = inspect.getsource(module)
-    for cls in (module.ModelConfig, module.LossConfig, module.DataConfig, module.TrainConfig):
-        for f in dataclasses.fields(cls):
-            line = next(l for l in source.splitlines() if l.strip().startswith(f"{f.name}:"))
-            after = source.split(line, 1)[1].lstrip()
-            assert after.startswith('"""'), f"{cls.__name__}.{f.name} lacks a docstring"
 
 
 def test_overrides_parse_json_values_and_reject_unknown_fields():

@@ -12,7 +12,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-CURVE_TERMS = ("total", "nocs", "chamfer", "epipolar", "deform", "entropy")
 
 
 class RunningMeans:
@@ -54,8 +53,7 @@ def truncate_log(path: str | Path, max_step: int) -> None:
     Path(path).write_text("".join(json.dumps(r) + "\n" for r in records))
 
 
-def plot_loss_curve(log_path: str | Path, png_path: str | Path, title: str = "StereoPose training",
-                    terms: tuple[str, ...] = CURVE_TERMS) -> None:
+def plot_loss_curve(log_path: str | Path, png_path: str | Path, title: str, terms: tuple[str, ...]) -> None:
     """Plot each loss term present in the log (train solid, val dashed) against the step, to a PNG."""
     records = read_log(log_path)
     terms = [t for t in terms if any(t in r for r in records)]
