@@ -4,59 +4,29 @@
     python -m perception.baselines.depth_data --split test --scenes 200 --out data/depth_test --workers 2
 
 Frame i is a pure function of (--seed, i); shard k holds frames [k * per, (k + 1) * per).
-Shards are written atomically, so an interrupted run resumes where it stopped (finished shards
-are skipped) and produces the same data.
+Written by `perception.training.shard_writer`: an interrupted run resumes where it stopped
+(finished shards are skipped) and produces the same data.
 """
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
-import os
-import time
+from functools import partial
 from pathlib import Path
-
-import numpy as np
-from tqdm import tqdm
 
 from assets import CATEGORIES
 from perception.baselines.depth_frames import FrameConfig, FrameWorker
-from perception.baselines.depth_shards import shard_name, write_depth_manifest, write_depth_shard
+from perception.baselines.depth_shards import FORMAT, write_depth_shard
+from perception.training.shard_writer import ShardJob, write_shards
 
-_worker: FrameWorker | None = None
-
-
-def _init(config: FrameConfig, backend: str | None, threads: int) -> None:
-    global _worker
-    import drjit
-
-    drjit.set_thread_count(threads)
-    _worker = FrameWorker(config, backend)
-
-
-def _frame(index: int) -> tuple[int, dict]:
-    return index, _worker.frame(index)
-
-
-class _Inline:
-    """A single-process stand-in for a Pool (same initialiser, same order)."""
-
-    def __init__(self, config: FrameConfig, backend: str | None, threads: int):
-        _init(config, backend, threads)
-
-    def imap(self, fn, items):
-        return map(fn, items)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        _worker.close()
+def frame_records(worker: FrameWorker, index: int) -> list[dict]:
+    """Item `index` of the shards: the one frame `index`."""
+    return [worker.frame(index)]
 
 
 def manifest_record(config: FrameConfig) -> dict:
-    return {"width": config.out_width, "height": config.out_height, "max_objects": config.max_objects,
-            "split": config.split, "categories": list(config.categories), "seed": config.seed,
-            "generator": config.record()}
+    return {"format": FORMAT, "width": config.out_width, "height": config.out_height,
+            "max_objects": config.max_objects, "split": config.split, "categories": list(config.categories),
+            "seed": config.seed, "generator": config.record()}
 
 
 def generate(config: FrameConfig, scenes: int, out: Path, workers: int = 1, backend: str | None = None,
@@ -64,39 +34,11 @@ def generate(config: FrameConfig, scenes: int, out: Path, workers: int = 1, back
     """Render `scenes` frames into shards under `out`, skipping finished shards; returns the manifest."""
     if scenes < 1:
         raise ValueError(f"--scenes must be >= 1, got {scenes}")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    per = config.scenes_per_shard
-    counts: dict[int, int] = {}
-    todo: list[int] = []
-    for k in range((scenes + per - 1) // per):
-        path = out / shard_name(k)
-        if path.exists():
-            with np.load(path) as z:
-                counts[k] = int(z["scene"].shape[0])
-        else:
-            todo += list(range(k * per, min((k + 1) * per, scenes)))
-    record = manifest_record(config)
-    pending: dict[int, list[dict]] = {}
-    threads = max(1, (os.cpu_count() or 1) // max(workers, 1))
-    start = time.perf_counter()
-    bar = tqdm(total=len(todo), desc=f"depth frames {config.split}", unit="frame", disable=not progress)
-    pool = (mp.get_context("spawn").Pool(workers, initializer=_init, initargs=(config, backend, threads))
-            if workers > 1 else _Inline(config, backend, threads))
-    with pool:
-        for index, frame in pool.imap(_frame, todo):
-            k = index // per
-            pending.setdefault(k, []).append(frame)
-            bar.update(1)
-            if len(pending[k]) == min((k + 1) * per, scenes) - k * per:
-                frames = sorted(pending.pop(k), key=lambda f: int(f["scene"]))
-                counts[k] = write_depth_shard(out / shard_name(k), frames, config.out_height, config.out_width,
-                                              config.max_objects)
-                write_depth_manifest(out, record, counts, scenes, per)
-    bar.close()
-    manifest = write_depth_manifest(out, record, counts, scenes, per)
-    manifest["seconds"] = time.perf_counter() - start
-    return manifest
+    write = partial(write_depth_shard, height=config.out_height, width=config.out_width,
+                    max_objects=config.max_objects)
+    job = ShardJob(Path(out), scenes, config.scenes_per_shard, partial(FrameWorker, config, backend),
+                   frame_records, write, manifest_record(config), f"depth frames {config.split}", "frame")
+    return write_shards(job, workers, progress)
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -9,11 +9,12 @@ frames at the stored resolution H x W (`DEPTH_FIELDS`). Depths are metres, 0 = n
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from perception.training.shard_writer import write_npz
 
 FORMAT = "depth-completion-shards-v1"
 
@@ -50,10 +51,6 @@ class DepthManifest:
         spec = {k: v for k, v in self.raw.items() if k != "shards"}
         spec.update(path=str(self.root), n_shards=len(self.shards), samples=self.samples)
         return spec
-
-
-def shard_name(k: int) -> str:
-    return f"shard-{k:05d}.npz"
 
 
 def read_depth_manifest(root: str | Path) -> DepthManifest:
@@ -104,25 +101,12 @@ def load_depth_shard(path: str | Path, expected: int | None, height: int, width:
 
 def write_depth_shard(path: Path, frames: list[dict[str, np.ndarray]], height: int, width: int,
                       max_objects: int) -> int:
-    """Stack frames and write them atomically (tmp file + rename); returns the frame count."""
+    """Stack frames and write them atomically; returns the frame count."""
     if frames:
         arrays = {k: np.stack([f[k] for f in frames]).astype(DEPTH_FIELDS[k][1]) for k in DEPTH_FIELDS}
     else:
         sizes = {"n": 0, "H": height, "W": width, "K_max": max_objects}
         arrays = {k: np.zeros([sizes[d] if d in sizes else int(d) for d in shape], dtype)
                   for k, (shape, dtype) in DEPTH_FIELDS.items()}
-    tmp = path.with_name(path.stem + ".tmp.npz")
-    np.savez_compressed(tmp, **arrays)
-    os.replace(tmp, path)
+    write_npz(path, arrays)
     return len(frames)
-
-
-def write_depth_manifest(out: Path, record: dict, counts: dict[int, int], scenes: int, per_shard: int) -> dict:
-    """Write manifest.json atomically: `record` (generator settings) plus the shard list."""
-    manifest = {"format": FORMAT, **record, "scenes": scenes,
-                "shards": [{"file": shard_name(k), "samples": counts[k],
-                            "scenes": [k * per_shard, min((k + 1) * per_shard, scenes)]} for k in sorted(counts)]}
-    tmp = out / "manifest.json.tmp"
-    tmp.write_text(json.dumps(manifest, indent=1))
-    os.replace(tmp, out / "manifest.json")
-    return manifest
