@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from assets import CATEGORIES
-from perception.stereopose.datagen import DatagenConfig, SceneWorker, config_record, stack_samples
+from perception.stereopose.datagen import DatagenConfig, SceneWorker, stack_samples
 from perception.stereopose.shards import FORMAT, SHARD_FIELDS
 from perception.training.shard_writer import ShardJob, write_npz, write_shards
 
@@ -39,7 +39,7 @@ def write_shard(path: Path, samples: list[dict], crop_size: int) -> int:
 def generate(config: DatagenConfig, scenes: int, out: Path, workers: int = 1, backend: str | None = None) -> dict:
     """Render `scenes` scenes into shards under `out`, skipping finished shards; returns the manifest."""
     header = {"format": FORMAT, "crop_size": config.crop_size, "split": config.split,
-              "categories": list(config.categories), "seed": config.seed, "generator": config_record(config)}
+              "categories": list(config.categories), "seed": config.seed, "generator": config.record()}
     job = ShardJob(Path(out), scenes, config.scenes_per_shard, partial(SceneWorker, config, backend),
                    SceneWorker.scene, partial(write_shard, crop_size=config.crop_size), header,
                    f"datagen {config.split}", "scene")

@@ -7,7 +7,7 @@ source pixel (depths are never averaged across edges). Frame i is a pure functio
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -15,41 +15,24 @@ import numpy as np
 from assets import CATEGORIES
 from envs.camera import Intrinsics
 from envs.renderer import exposure_gain
-from envs.scene_sampler import SceneSampling, compose_scene, sample_assets
+from envs.scene_sampler import compose_scene, sample_assets
 from envs.textures import linear_to_srgb8
 from perception.stereopose.preprocess import nearest_source_index
+from perception.training.scenes import SceneShardConfig
 
 
 @dataclass(frozen=True)
-class FrameConfig:
-    """What to render and how to store it."""
+class FrameConfig(SceneShardConfig):
+    """What to render (the shared scene settings) and how to store it."""
 
-    split: str = "train"
-    """Instance split ("train" / "test")."""
-    categories: tuple[str, ...] = CATEGORIES
-    """Categories the scenes draw from."""
-    seed: int = 0
-    """Frame i comes from Generator(seed, i)."""
-    width: int = 640
-    """Render (sensor) width in pixels (the env's default)."""
-    height: int = 480
-    """Render height in pixels."""
-    fx: float = 600.0
-    """Focal length at the render width (px), as the env."""
-    spp: int = 16
-    """RGB samples per pixel."""
-    num_objects: tuple[int, int] = (2, 5)
-    """Inclusive range of objects per scene."""
+    scenes_per_shard: int = 32
+    """Frames per shard file."""
     out_width: int = 320
     """Stored width (DFNet's input, TransCG: 320 x 240)."""
     out_height: int = 240
     """Stored height."""
-    scenes_per_shard: int = 32
-    """Frames per shard file."""
     max_objects: int = 8
     """Slots of the per-frame category array (the renderer's object capacity)."""
-    instances: int | None = None
-    """Instances per category to draw from (default: all of the split)."""
 
     def __post_init__(self) -> None:
         if self.width % self.out_width or self.height % self.out_height:
@@ -57,15 +40,6 @@ class FrameConfig:
                              f"{self.width}x{self.height}")
         if self.width // self.out_width != self.height // self.out_height:
             raise ValueError("the downsampling factor must be the same along both axes")
-
-    def sampling(self) -> SceneSampling:
-        return SceneSampling(categories=tuple(self.categories), split=self.split, num_objects=self.num_objects,
-                             instances=self.instances)
-
-    def record(self) -> dict:
-        out = asdict(self)
-        out["categories"] = list(self.categories)
-        return out
 
 
 def downsampled_intrinsics(K: np.ndarray, factor: int) -> np.ndarray:

@@ -16,7 +16,7 @@ from perception.baselines.depth_loss import DepthCompletionLoss
 from perception.baselines.depth_shards import read_depth_manifest
 from perception.baselines.dfnet import DFNet
 from perception.baselines.dfnet_config import DFNetConfig, get_dfnet_config
-from perception.training.batches import LossFn, stream_batches, stream_validation
+from perception.training.batches import LossFn, stream_training
 from perception.training.cli import TrainCommand, train_main
 from perception.training.loop import ModelTraining, TrainRun
 
@@ -35,14 +35,9 @@ def dfnet_loss(config: DFNetConfig) -> LossFn:
 def dfnet_training(run: TrainRun) -> ModelTraining:
     """DFNet of `run.config` with its loss and frame stream."""
     config = run.config
-    loss = dfnet_loss(config)
-    open_stream = lambda root, **options: depth_stream(root, config.data, **options)  # noqa: E731
-    manifest = read_depth_manifest(run.data)
-    info = {"config": config.name, "data": manifest.spec(),
-            "val_data": read_depth_manifest(run.val_data).spec() if run.val_data else None}
-    return ModelTraining(title=f"DFNet '{config.name}'", model=DFNet(config.model), loss=loss,
-                         batches=stream_batches(open_stream, run), samples_per_epoch=manifest.samples,
-                         curve_terms=CURVE_TERMS, info=info, validate=stream_validation(open_stream, run, loss))
+    return stream_training(run, title="DFNet", model=DFNet(config.model), loss=dfnet_loss(config),
+                           open_stream=lambda root, **options: depth_stream(root, config.data, **options),
+                           manifest_of=read_depth_manifest, curve_terms=CURVE_TERMS)
 
 
 COMMAND = TrainCommand(module="perception.baselines.train_dfnet", doc=__doc__, presets=get_dfnet_config,

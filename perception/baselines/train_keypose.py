@@ -17,7 +17,7 @@ from perception.baselines.keypose_config import KeyPoseConfig, get_keypose_confi
 from perception.baselines.keypose_data import keypose_stream
 from perception.baselines.keypose_loss import KeyPoseLoss
 from perception.baselines.keypose_model import KeyPoseNet
-from perception.training.batches import LossFn, stream_batches, stream_validation
+from perception.training.batches import LossFn, stream_training
 from perception.training.cli import TrainCommand, train_main
 from perception.training.loop import ModelTraining, TrainRun
 
@@ -43,16 +43,13 @@ def keypose_loss_fn(loss: KeyPoseLoss) -> LossFn:
 def keypose_training(run: TrainRun) -> ModelTraining:
     """The KeyPose network of `run.config` (keypoint table of the training split) with its loss and stream."""
     config = run.config
-    loss = keypose_loss_fn(KeyPoseLoss(config.loss, config.model.crop_size).to(run.device))
-    open_stream = lambda root, **options: keypose_stream(root, config, **options)[0]  # noqa: E731
     manifest = keypose_stream(run.data, config)[1]
     instances = manifest.raw.get("generator", {}).get("instances")
-    info = {"config": config.name, "data": manifest.spec(),
-            "val_data": keypose_stream(run.val_data, config)[1].spec() if run.val_data else None,
-            "keypoint_table": {"split": manifest.split, "instances": instances}}
-    return ModelTraining(title=f"KeyPose '{config.name}'", model=keypose_model(config, manifest.split, instances),
-                         loss=loss, batches=stream_batches(open_stream, run), samples_per_epoch=manifest.samples,
-                         curve_terms=CURVE_TERMS, info=info, validate=stream_validation(open_stream, run, loss))
+    return stream_training(run, title="KeyPose", model=keypose_model(config, manifest.split, instances),
+                           loss=keypose_loss_fn(KeyPoseLoss(config.loss, config.model.crop_size).to(run.device)),
+                           open_stream=lambda root, **options: keypose_stream(root, config, **options)[0],
+                           manifest_of=lambda root: keypose_stream(root, config)[1], curve_terms=CURVE_TERMS,
+                           info={"keypoint_table": {"split": manifest.split, "instances": instances}})
 
 
 COMMAND = TrainCommand(module="perception.baselines.train_keypose", doc=__doc__, presets=get_keypose_config,

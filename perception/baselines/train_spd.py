@@ -17,7 +17,7 @@ from perception.baselines.spd_config import get_spd_config
 from perception.baselines.spd_data import spd_stream
 from perception.baselines.spd_loss import SPDLoss
 from perception.baselines.spd_model import SPDNet
-from perception.training.batches import LossFn, stream_batches, stream_validation
+from perception.training.batches import LossFn, stream_training
 from perception.training.cli import TrainCommand, train_main
 from perception.training.loop import ModelTraining, TrainRun
 
@@ -39,16 +39,10 @@ def nocs_l1(model: SPDNet, batch: dict[str, torch.Tensor]) -> dict[str, torch.Te
 def spd_training(run: TrainRun) -> ModelTraining:
     """The SPD network of `run.config` with its loss and crop-shard stream."""
     config = run.config
-    loss = spd_loss_fn(SPDLoss(config.loss))
-    open_stream = lambda root, **options: spd_stream(root, config, **options)[0]  # noqa: E731
-    manifest = spd_stream(run.data, config)[1]
-    info = {"config": config.name, "data": manifest.spec(),
-            "val_data": spd_stream(run.val_data, config)[1].spec() if run.val_data else None,
-            "depth": "left_depth (exact) with corrupt_depth augmentation"}
-    return ModelTraining(title=f"SPD '{config.name}'", model=SPDNet(config.model), loss=loss,
-                         batches=stream_batches(open_stream, run), samples_per_epoch=manifest.samples,
-                         curve_terms=CURVE_TERMS, info=info,
-                         validate=stream_validation(open_stream, run, loss, extra=nocs_l1))
+    return stream_training(run, title="SPD", model=SPDNet(config.model), loss=spd_loss_fn(SPDLoss(config.loss)),
+                           open_stream=lambda root, **options: spd_stream(root, config, **options)[0],
+                           manifest_of=lambda root: spd_stream(root, config)[1], curve_terms=CURVE_TERMS,
+                           info={"depth": "left_depth (exact) with corrupt_depth augmentation"}, val_extra=nocs_l1)
 
 
 COMMAND = TrainCommand(module="perception.baselines.train_spd", doc=__doc__, presets=get_spd_config,

@@ -15,7 +15,7 @@ targets and model points are rotated to match, so equal views give equal targets
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,38 +24,24 @@ from envs.camera import Intrinsics
 from envs.gt_maps import truth_at_pixels, view_truth
 from envs.renderer import exposure_gain
 from envs.textures import linear_to_srgb8
-from envs.scene_sampler import SceneSampling, compose_scene, sample_assets
+from envs.scene_sampler import compose_scene, sample_assets
 from perception.crops import crop_image, stereo_boxes
 from perception.stereopose.shards import NOCS_DIVISOR
+from perception.training.scenes import SceneShardConfig
 
 
 @dataclass(frozen=True)
-class DatagenConfig:
-    """What to render and how to cut it."""
+class DatagenConfig(SceneShardConfig):
+    """What to render (the shared scene settings) and how to cut it into object crops."""
 
-    split: str = "train"
-    categories: tuple[str, ...] = CATEGORIES
-    seed: int = 0
     crop_size: int = 128
     """Side S of the stored crops (px)."""
-    width: int = 640
-    height: int = 480
-    fx: float = 600.0
-    spp: int = 16
-    num_objects: tuple[int, int] = (2, 5)
     min_pixels: int = 150
     """An object needs this many first-hit pixels in each view to become a sample."""
     margin: tuple[float, float] = (1.15, 1.45)
     """Range of the crop side over the object's extent (augmentation; the estimator uses 1.25)."""
     shift: float = 0.06
     """Largest crop-centre shift, as a fraction of the side."""
-    scenes_per_shard: int = 64
-    instances: int | None = None
-    """Instances per category to draw from (default: all of the split)."""
-
-    def sampling(self) -> SceneSampling:
-        return SceneSampling(categories=tuple(self.categories), split=self.split, num_objects=self.num_objects,
-                             instances=self.instances)
 
 
 def rotation_y(theta: float) -> np.ndarray:
@@ -193,8 +179,3 @@ def stack_samples(samples: list[dict]) -> dict[str, np.ndarray]:
     """Stack per-sample arrays into shard arrays (n, ...)."""
     return {key: np.stack([s[key] for s in samples]) for key in samples[0]}
 
-
-def config_record(config: DatagenConfig) -> dict:
-    record = asdict(config)
-    record["categories"] = list(config.categories)
-    return record

@@ -92,3 +92,19 @@ def stream_validation(open_stream: OpenStream, run: "TrainRun", loss: LossFn,
                              start_epoch=0, max_samples=t.val_batches * t.batch_size)
         return mean_terms(model, loss, make_loader(stream, t.batch_size, 0), run.device, extra)
     return validate
+
+
+def stream_training(run: "TrainRun", *, title: str, model: nn.Module, loss: LossFn, open_stream: OpenStream,
+                    manifest_of: Callable, curve_terms: tuple[str, ...], info: dict | None = None,
+                    val_extra: Callable[[nn.Module, Batch], dict[str, torch.Tensor]] | None = None):
+    """The ModelTraining of a network trained on a sample stream: batches and validation from
+    `open_stream`, train.json's config name and data specs from `manifest_of(root)` (a manifest
+    with `samples` and `spec()`), plus `info`."""
+    from perception.training.loop import ModelTraining
+
+    manifest = manifest_of(run.data)
+    info = {"config": run.config.name, "data": manifest.spec(),
+            "val_data": manifest_of(run.val_data).spec() if run.val_data else None, **(info or {})}
+    return ModelTraining(title=f"{title} '{run.config.name}'", model=model, loss=loss,
+                         batches=stream_batches(open_stream, run), samples_per_epoch=manifest.samples,
+                         curve_terms=curve_terms, info=info, validate=stream_validation(open_stream, run, loss, val_extra))
