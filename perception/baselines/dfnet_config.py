@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import partial
 
-from perception.training.config import RunConfig, TrainConfig, preset
+from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, preset
 
 
 @dataclass
@@ -48,17 +48,11 @@ class DepthLossConfig:
 
 
 @dataclass
-class DepthDataConfig:
+class DepthDataConfig(ImageDataConfig):
     """Input normalisation and augmentation."""
 
-    rgb_mean: tuple[float, float, float] = (0.485, 0.456, 0.406)
-    """Per-channel mean subtracted from RGB in [0, 1]."""
-    rgb_std: tuple[float, float, float] = (0.229, 0.224, 0.225)
-    """Per-channel std dividing RGB in [0, 1]."""
     jitter: float = 0.2
     """Brightness/contrast/saturation jitter range for training (factor in [1 - j, 1 + j])."""
-    jitter_noise: float = 0.01
-    """Std of per-pixel Gaussian RGB noise for training."""
     flip: bool = True
     """Random horizontal flips for training (intrinsics mirrored to match)."""
     train_crop: tuple[int, int] = (0, 0)
@@ -67,8 +61,6 @@ class DepthDataConfig:
     The network is fully convolutional, so it still completes whole frames at test time."""
     object_crop_probability: float = 0.7
     """Chance that a training crop is centred on an object pixel (else anywhere)."""
-    shards_in_memory: int = 2
-    """Shards decoded and mixed together by one loader worker."""
 
 
 DFNET_TRAIN = partial(TrainConfig, batch_size=8, lr=1e-3, lr_milestones=(0.5, 0.8), lr_gamma=0.2, steps=20000,

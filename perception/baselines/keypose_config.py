@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import partial
 
-from perception.training.config import RunConfig, TrainConfig, preset
+from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, preset
 
 
 @dataclass
@@ -41,19 +41,11 @@ class KeyPoseLossConfig:
 
 
 @dataclass
-class KeyPoseDataConfig:
+class KeyPoseDataConfig(ImageDataConfig):
     """Normalisation and augmentation."""
 
-    rgb_mean: tuple[float, float, float] = (0.485, 0.456, 0.406)
-    """Per-channel RGB mean (RGB in [0, 1])."""
-    rgb_std: tuple[float, float, float] = (0.229, 0.224, 0.225)
-    """Per-channel RGB std."""
     jitter: float = 0.2
     """Brightness/contrast/saturation jitter (shared by both views)."""
-    jitter_noise: float = 0.01
-    """Per-pixel RGB noise std (independent per view)."""
-    shards_in_memory: int = 2
-    """Shards decoded and mixed together by one loader worker."""
 
 
 KEYPOSE_TRAIN = partial(TrainConfig, lr=1e-3, steps=30000)

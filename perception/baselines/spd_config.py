@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from perception.training.config import RunConfig, TrainConfig, preset
+from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, preset
 
 
 @dataclass
@@ -60,17 +60,11 @@ class SPDLossConfig:
 
 
 @dataclass
-class SPDDataConfig:
+class SPDDataConfig(ImageDataConfig):
     """Sampling and augmentation of training samples from the crop shards' `left_depth`."""
 
-    rgb_mean: tuple[float, float, float] = (0.485, 0.456, 0.406)
-    """Per-channel RGB mean (RGB in [0, 1])."""
-    rgb_std: tuple[float, float, float] = (0.229, 0.224, 0.225)
-    """Per-channel RGB std."""
     jitter: float = 0.2
     """Brightness/contrast/saturation jitter range (training)."""
-    jitter_noise: float = 0.01
-    """Per-pixel RGB noise std (training)."""
     min_points: int = 32
     """Samples (and, at test time, objects) with fewer valid depth pixels in the mask are skipped."""
     augment_probability: float = 0.8
@@ -83,8 +77,6 @@ class SPDDataConfig:
     """Largest fraction of the mask's pixels pushed back (the sensor seeing through the glass)."""
     outlier_shift: tuple[float, float] = (0.01, 0.15)
     """Range of the push-back (m) of outlier pixels, drawn per blob."""
-    shards_in_memory: int = 2
-    """Shards decoded and mixed together by one loader worker."""
 
 
 @dataclass

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import partial
 
-from perception.training.config import RunConfig, TrainConfig, apply_overrides, preset
+from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, apply_overrides, preset
 
 __all__ = ["ModelConfig", "LossConfig", "DataConfig", "StereoPoseTrainConfig", "StereoPoseConfig", "PRESETS",
            "get_config", "apply_overrides", "validate_config"]
@@ -90,25 +90,17 @@ class LossConfig:
 
 
 @dataclass
-class DataConfig:
+class DataConfig(ImageDataConfig):
     """Loader settings: normalisation, augmentation, filtering, shuffling."""
 
-    rgb_mean: tuple[float, float, float] = (0.485, 0.456, 0.406)
-    """Per-channel mean subtracted from RGB in [0, 1]."""
-    rgb_std: tuple[float, float, float] = (0.229, 0.224, 0.225)
-    """Per-channel std dividing RGB in [0, 1]."""
     jitter_brightness: float = 0.2
     """Training colour jitter: brightness factor drawn from [1 - b, 1 + b] (same for both views)."""
     jitter_contrast: float = 0.2
     """Contrast factor range, as brightness."""
     jitter_saturation: float = 0.2
     """Saturation factor range, as brightness."""
-    jitter_noise: float = 0.01
-    """Std of independent per-pixel Gaussian noise added to RGB in [0, 1]."""
     min_mask_pixels: int = 16
     """Samples whose left or right mask has fewer pixels are skipped (and counted)."""
-    shards_in_memory: int = 2
-    """Shards decoded and mixed together by one loader worker (memory vs. shuffle quality)."""
 
 
 @dataclass

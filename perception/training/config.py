@@ -53,6 +53,21 @@ class TrainConfig:
 
 
 @dataclass
+class ImageDataConfig:
+    """Input normalisation and loader settings every image network shares (a model's data
+    section extends it with its augmentation and filters)."""
+
+    rgb_mean: tuple[float, float, float] = (0.485, 0.456, 0.406)
+    """Per-channel mean subtracted from RGB in [0, 1]."""
+    rgb_std: tuple[float, float, float] = (0.229, 0.224, 0.225)
+    """Per-channel std dividing RGB in [0, 1]."""
+    jitter_noise: float = 0.01
+    """Std of per-pixel Gaussian RGB noise for training (RGB in [0, 1])."""
+    shards_in_memory: int = 2
+    """Shards decoded and mixed together by one loader worker (memory vs. shuffle quality)."""
+
+
+@dataclass
 class RunConfig:
     """Base of a model's whole config: the preset name and the schedule, with JSON round trip.
     Subclasses add their sections (model, loss, data, ...) and may narrow `train`'s type/default."""
