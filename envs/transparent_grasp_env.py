@@ -11,6 +11,7 @@ from gymnasium import spaces
 from assets import CATEGORIES
 from envs.camera import Intrinsics
 from envs.detection import perturb_masks, remap_slots
+from envs.env_arguments import RENDER_BACKENDS, check_env_arguments, flag, integer
 from envs.mitsuba_scene import RenderConfig
 from envs.physics import PhysicsWorld
 from envs.renderer import RenderOutput, StereoRenderer
@@ -46,9 +47,10 @@ class TransparentGraspEnv(gym.Env):
     `left_rgb`, `right_rgb` (H, W, 3) uint8; `depth` (H, W) float32 raw sensor depth registered to
     the left camera (m, 0 = no reading); `instance_mask`, `instance_mask_right` (H, W) uint8 (0 =
     none, i = slot i: the detection input, optionally noisy); `category` (K_max,) int64 (category
-    id of slot i at index i - 1, −1 = empty); `K` (3, 3) intrinsics of both views; `baseline` ()
-    stereo baseline (m); `T_world_camera` (4, 4) left camera pose (OpenCV axes). Ground truth is
-    never in the observation.
+    id of slot i at index i - 1, −1 = empty); `K` (3, 3) intrinsics of both views; `baseline` (1,)
+    stereo baseline (m; shape (1,), not (), which RL clients such as stable-baselines3 need);
+    `T_world_camera` (4, 4) left camera pose (OpenCV axes). Ground truth is never in the
+    observation.
 
     ## Rewards
     1.0 when the attempt ends with an object held above the table, touching both fingers, after
@@ -69,6 +71,10 @@ class TransparentGraspEnv(gym.Env):
     `depth_sensor` ("active_stereo", "heuristic", "none"), `ground_truth_maps` (bool: put depth and
     NOCS maps in `info`), `render_backend` ("auto", "cuda", "llvm", "scalar"), `baseline` (m),
     `max_objects` (K_max), `mask_noise_px`, `render_mode` ("rgb_array": the left image).
+    Every argument is checked when the env is built; a bad one is a ValueError naming it and its
+    allowed range (`envs/env_arguments.py`: image sides 16–8192 px, baseline 0.005–0.5 m,
+    1 <= num_objects <= max_objects <= 255, integer spp >= 1, fx > 0, 0 <= mask_noise_px <= 64).
+    Every returned observation and info is a fresh copy: changing it in place changes nothing else.
 
     ## Info
     `objects`: one dict per object on the table with `slot`, `category`, `instance`, `R`, `t`
@@ -92,17 +98,19 @@ class TransparentGraspEnv(gym.Env):
                  mask_noise_px: int = 0, render_mode: str | None = None):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"unsupported render_mode {render_mode!r}; only 'rgb_array'")
-        lo, hi = (num_objects, num_objects) if np.isscalar(num_objects) else tuple(num_objects)
-        if hi > max_objects:
-            raise ValueError(f"num_objects up to {hi} exceeds max_objects = {max_objects}")
-        width, height = (int(v) for v in image_size)
+        if render_backend not in RENDER_BACKENDS:
+            raise ValueError(f"render_backend must be one of {RENDER_BACKENDS}, got {render_backend!r}")
+        args = check_env_arguments(categories, split, num_objects, image_size, fx, baseline, max_objects,
+                                   mask_noise_px)
+        spp = integer("spp", spp, 1)
+        width, height, max_objects = args.width, args.height, args.max_objects
         self.render_mode = render_mode
-        self.sampling = SceneSampling(categories=tuple(categories), split=split, num_objects=(int(lo), int(hi)),
-                                      baseline=float(baseline))
-        self.intrinsics = Intrinsics(width, height, float(fx) if fx else 600.0 * width / 640)
-        self.ground_truth_maps = bool(ground_truth_maps)
-        self.mask_noise_px = int(mask_noise_px)
-        self.max_objects = int(max_objects)
+        self.sampling = SceneSampling(categories=args.categories, split=args.split, num_objects=args.num_objects,
+                                      baseline=args.baseline)
+        self.intrinsics = Intrinsics(width, height, args.fx)
+        self.ground_truth_maps = flag("ground_truth_maps", ground_truth_maps)
+        self.mask_noise_px = args.mask_noise_px
+        self.max_objects = max_objects
         self.renderer = StereoRenderer(RenderConfig(width=width, height=height, spp=int(spp), max_objects=max_objects),
                                        sensor=check_sensor(depth_sensor),
                                        backend=None if render_backend == "auto" else render_backend)
@@ -117,7 +125,7 @@ class TransparentGraspEnv(gym.Env):
             "instance_mask_right": spaces.Box(0, max_objects, (height, width), np.uint8),
             "category": spaces.Box(-1, len(CATEGORIES) - 1, (max_objects,), np.int64),
             "K": spaces.Box(-np.inf, np.inf, (3, 3), np.float64),
-            "baseline": spaces.Box(0.0, np.inf, (), np.float64),
+            "baseline": spaces.Box(0.0, np.inf, (1,), np.float64),
             "T_world_camera": spaces.Box(-np.inf, np.inf, (4, 4), np.float64),
         })
         self.action_space = spaces.Box(
@@ -160,8 +168,7 @@ class TransparentGraspEnv(gym.Env):
         if moved:
             obs, info = self._observe()
         else:
-            obs = {k: v.copy() for k, v in self._obs.items()}
-            info = copy.deepcopy(self._info)
+            obs, info = self._fresh_copies()
             self.timings = {}
         info["grasp"] = self._grasp_info(result)
         info["physics_blowup"] = [str(b) for b in self.world.check_blowup()] + list(result.blowups)
@@ -208,7 +215,7 @@ class TransparentGraspEnv(gym.Env):
         rig = spec.rig
         obs = {"left_rgb": out.left_rgb, "right_rgb": out.right_rgb, "depth": out.depth.astype(np.float32),
                "instance_mask": left_mask, "instance_mask_right": right_mask, "category": category,
-               "K": rig.intrinsics.K, "baseline": np.array(rig.baseline, np.float64), "T_world_camera": rig.T_world_left.copy()}
+               "K": rig.intrinsics.K, "baseline": np.array([rig.baseline], np.float64), "T_world_camera": rig.T_world_left.copy()}
         info = {"objects": self._object_truth(spec, active, out), "settle": dict(self._settle),
                 "physics_blowup": [str(b) for b in self.world.check_blowup()]}
         self.timings = dict(out.timings)
@@ -218,7 +225,11 @@ class TransparentGraspEnv(gym.Env):
                             "left_instance": remap_slots(out.left.instance_mask, slots),
                             "right_instance": remap_slots(out.right.instance_mask, slots)}
         self._obs, self._info = obs, info
-        return obs, info
+        return self._fresh_copies()
+
+    def _fresh_copies(self) -> tuple[dict, dict]:
+        """Copies of the cached observation and info: a caller's in-place change never reaches them."""
+        return {k: v.copy() for k, v in self._obs.items()}, copy.deepcopy(self._info)
 
     def _object_truth(self, spec: SceneSpec, active: list[int], out: RenderOutput) -> list[dict]:
         T_cw = np.linalg.inv(spec.rig.T_world_left)

@@ -6,7 +6,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from assets import CATEGORIES, check_category
+from assets import CATEGORIES
+from envs.env_arguments import check_env_arguments, integer, real
 from envs.mitsuba_scene import RenderConfig
 from envs.sensors import check_sensor
 
@@ -24,6 +25,10 @@ class BenchmarkConfig:
     split: str = "test"
     categories: tuple[str, ...] = CATEGORIES
     scenes: int = 20
+    """Scenes to run (seed = f(seed, index)); with `objects`, the most scenes to try."""
+    objects: int | None = None
+    """Stop once this many ground-truth objects are evaluated (scenes taken in order, the last one
+    whole, so the set does not depend on the worker layout); None: run all `scenes`."""
     seed: int = 0
     num_objects: tuple[int, int] = (1, 4)
     image_size: tuple[int, int] = (640, 480)
@@ -35,15 +40,29 @@ class BenchmarkConfig:
     """Try each estimator's best planned grasp of every object (trial mode)."""
     qualitative: int = 3
     """Scenes (the first ones) kept for qualitative sheets."""
+    estimate_timeout_s: float | None = 300.0
+    """An estimate call that runs longer is a recorded miss "timed out after N s" (None: no limit)."""
+    estimator_threads: int = 1
+    """torch threads while estimating, in every worker layout, so records do not depend on it."""
 
     def __post_init__(self) -> None:
         if not self.estimators:
             raise ValueError("no estimators given")
-        for c in self.categories:
-            check_category(c)
+        repeated = sorted({s for s in self.estimators if self.estimators.count(s) > 1})
+        if repeated:
+            raise ValueError(f"estimators named more than once: {', '.join(repeated)}")
+        check_env_arguments(self.categories, self.split, self.num_objects, self.image_size, None, 0.12, 6, 0)
+        integer("spp", self.spp, 1)
         check_sensor(self.depth_sensor)
-        if self.scenes < 1:
-            raise ValueError(f"scenes must be >= 1, got {self.scenes}")
+        integer("scenes", self.scenes, 1)
+        if self.objects is not None:
+            integer("objects", self.objects, 1)
+        integer("seed", self.seed, 0)
+        integer("min_visible_pixels", self.min_visible_pixels, 0)
+        integer("qualitative", self.qualitative, 0)
+        integer("estimator_threads", self.estimator_threads, 1, 256)
+        if self.estimate_timeout_s is not None:
+            real("estimate_timeout_s", self.estimate_timeout_s, 0.001, 1e6)
 
     def env_kwargs(self, ground_truth_maps: bool) -> dict:
         return {"categories": list(self.categories), "split": self.split, "num_objects": list(self.num_objects),

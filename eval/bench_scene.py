@@ -12,7 +12,7 @@ from envs.transparent_grasp_env import TransparentGraspEnv
 from eval.bench_config import BenchmarkConfig, scene_id, scene_seed
 from eval.records import make_record
 from grasping.planner import grasp_to_action, plan_grasps
-from eval.estimate_guard import run_estimator
+from eval.estimate_guard import Outcome, run_estimator
 from perception import EstimatorLike, Observation, PoseEstimate, make_estimator
 
 
@@ -22,6 +22,24 @@ class SceneResult:
     records: list[dict]
     qualitative: dict | None = None
     """Images and poses for a qualitative sheet (first scenes only)."""
+    evaluated: int = 0
+    """Ground-truth objects evaluated in the scene (what `--objects` counts)."""
+
+
+def object_timings(estimator, outcome: Outcome, asked: int):
+    """slot -> {latency_s[, network_s, solver_s]}: the call's time shared over the `asked` slots,
+    or, for an estimator that reports them (`last_report` with `network_s_per_object` and
+    `solver_s` by slot, as StereoPose), its network share plus that object's own solve."""
+    report = getattr(estimator, "last_report", None) if outcome.call_error is None else None
+    share = outcome.latency_s / max(asked, 1)
+    if not isinstance(report, dict) or "network_s_per_object" not in report:
+        return lambda slot: {"latency_s": share}
+    network, solver = float(report["network_s_per_object"]), report.get("solver_s", {})
+
+    def timing(slot: int) -> dict:
+        solve = float(solver.get(slot, 0.0))
+        return {"latency_s": network + solve, "network_s": network, "solver_s": solve}
+    return timing
 
 
 def _gt(obj: dict) -> dict:
@@ -89,26 +107,27 @@ class SceneRunner:
             with torch_threads(c.estimator_threads):
                 outcome = run_estimator(estimator, obs, info, c.estimate_timeout_s)
             valid, errors, latency = outcome.valid, outcome.errors, outcome.latency_s
-            per_object = latency / max(len(evaluated), 1)
+            timing = object_timings(estimator, outcome, len(obs.slots()))
             poses[estimator.name] = valid
             for o in evaluated:
                 pred = valid.get(o["slot"])
                 grasp = self._grasp(obs, o["slot"], pred, valid) if c.grasp else None
-                extra = {"error": errors[o["slot"]]} if o["slot"] in errors else {}
+                extra = {"error": errors[o["slot"]]} if pred is None and o["slot"] in errors else {}
+                times = timing(o["slot"])
                 records.append(make_record(name, estimator.name, o["category"], o["slot"], _gt(o),
-                                           _pred(pred) if pred else None, grasp, per_object,
+                                           _pred(pred) if pred else None, grasp, times.pop("latency_s"),
                                            instance=o["instance"], visible_fraction=o["visible_fraction"],
-                                           scene_latency_s=latency, **extra))
+                                           scene_latency_s=latency, **times, **extra))
             for slot, pred in valid.items():
                 if slot not in {o["slot"] for o in evaluated} and slot not in ignored:
                     records.append(make_record(name, estimator.name, pred.category, None, None, _pred(pred),
-                                               None, per_object, spurious_slot=slot))
+                                               None, timing(slot)["latency_s"], spurious_slot=slot))
         qualitative = None
         if index < c.qualitative:
             qualitative = {"scene": name, "left_rgb": obs.left_rgb, "depth": obs.depth, "K": obs.K,
                            "truth": evaluated, "poses": {n: {s: _pred(e) for s, e in v.items()} for n, v in poses.items()},
                            "extras": {n: {s: e.extras for s, e in v.items()} for n, v in poses.items()}}
-        return SceneResult(name, records, qualitative)
+        return SceneResult(name, records, qualitative, len(evaluated))
 
     def _grasp(self, obs: Observation, slot: int, pred: PoseEstimate | None, valid: dict) -> dict:
         """The trial of the best planned grasp of `slot` from this estimator's poses."""

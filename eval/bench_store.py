@@ -32,6 +32,7 @@ class RecordStore:
         self.config_path = self.out / "config.json"
         self.config = config
         self.stored_scenes = 0
+        self._config_written = False
         if self.config_path.exists():
             try:
                 stored = BenchmarkConfig.from_json(self.config_path.read_text())
@@ -52,7 +53,7 @@ class RecordStore:
         scenes = max(self.stored_scenes, self.config.scenes)
         raw = json.loads(dataclasses.replace(self.config, scenes=scenes).to_json())
         atomic_write_text(self.config_path, json.dumps(raw, indent=1))
-        self.stored_scenes = scenes
+        self.stored_scenes, self._config_written = scenes, True
 
     def _repair(self) -> set[str]:
         """Finished scene ids; drops records of unfinished scenes and any half-written line."""
@@ -68,9 +69,21 @@ class RecordStore:
                 atomic_write_text(self.records_path, "".join(kept))
         return done
 
+    def evaluated_objects(self) -> int:
+        """Ground-truth objects of the finished scenes (each counted once, whatever the estimators)."""
+        if not self.records_path.exists():
+            return 0
+        seen = set()
+        with open(self.records_path) as f:
+            for line in f:
+                record = json.loads(line)
+                if record["gt"] is not None:
+                    seen.add((record["scene"], record["object"]))
+        return len(seen)
+
     def add(self, scene: str, records: list[dict]) -> None:
         """Commit one scene: its records, then its marker (config.json first, once per run)."""
-        if self.stored_scenes < self.config.scenes or not self.config_path.exists():
+        if not self._config_written:
             self.write_config()
         with RecordWriter(self.records_path) as writer:
             for record in records:
@@ -90,7 +103,8 @@ def _scene_of(line: str, path: Path, number: int) -> str:
 
 
 def _resumable(config: BenchmarkConfig) -> dict:
-    """The fields that must match to resume a run (everything but the number of scenes)."""
+    """The fields that must match to resume a run (everything but how many scenes or objects)."""
     raw = json.loads(config.to_json())
     raw.pop("scenes")
+    raw.pop("objects", None)
     return raw

@@ -66,6 +66,11 @@ def run_ray(config: BenchmarkConfig, indices: list[int], address: str | None, wo
             return self.runner.run(index)
 
     actors = [Worker.remote(config) for _ in range(max(1, workers))]
-    pending = {i: actors[k % len(actors)].run.remote(i) for k, i in enumerate(indices)}
-    for i in indices:  # in scene order
-        yield ray.get(pending.pop(i))
+    window = 2 * len(actors)  # scenes in flight: enough to keep every actor busy, few to waste on a stop
+    pending: dict[int, object] = {}
+    for k, i in enumerate(indices):
+        pending[i] = actors[k % len(actors)].run.remote(i)
+        if len(pending) >= window:
+            yield ray.get(pending.pop(next(iter(pending))))  # in scene order
+    while pending:
+        yield ray.get(pending.pop(next(iter(pending))))

@@ -2,17 +2,23 @@
 
     python -m eval.benchmark --estimators stereopose spd_completed keypose oracle \
         --split test --scenes 20 --out out/bench [--workers 2] [--ray [ADDRESS]] [--mode clear]
+    python -m eval.benchmark --splits bottle bottle_cup mug --objects 200 --no-grasp \
+        --estimators stereopose keypose --out out/pose      # Table I: OUT/<split>/, OUT/summary.md
 
 Per scene: one reset and one render; every estimator estimates on that same observation; for
 every object each estimator's best planned grasp is tried from the same saved physics state.
 Records (DESIGN §8) are committed per scene, so an interrupted run (even `kill -9`) resumes with
 nothing lost or duplicated. At the end `eval.score` writes metrics.json, table.md and AP curves,
-and this command adds a grasp-success bar chart and qualitative sheets. `--mode clear` runs the
-env's own table-clearing episodes instead and reports success rate and percent cleared.
+and this command adds a grasp-success bar chart, qualitative sheets and timings.json (ms per object,
+and the network / solver split where an estimator reports it). With `--objects N` scenes are taken
+in order until N objects are evaluated (the last scene whole), whatever the number of workers;
+`--splits` does that per category split. `--mode clear` runs the env's own table-clearing
+episodes instead and reports success rate and percent cleared.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -20,15 +26,20 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from assets.atomic import atomic_write_text
 from eval.bench_config import DEFAULT_ESTIMATORS, BenchmarkConfig, scene_id
+from eval.bench_scene import make_estimators
 from eval.bench_store import RecordStore
 from eval.bench_workers import run_local, run_ray
 from eval.records import read_records
 from eval.reports import grasp_bar_chart, qualitative_sheet
-from eval.score import PROTOCOLS, score, write_outputs
+from eval.score import PROTOCOLS, SPLITS, score, write_outputs
 from eval.tables import report
-from perception import list_estimators
-from perception.registry import make_estimator
+from eval.timings import timing_summary, timing_table
+from perception import CheckpointError, list_estimators
+
+HEADLINE = ("3D25", "3D50", "10deg5cm", "10deg10cm", "rot_err_deg", "trans_err_cm", "n_gt", "n_pred")
+"""Columns of the per-split summary (the paper's Table I, then mean errors and counts)."""
 
 
 def parse_kwargs(items: list[str]) -> dict:
@@ -48,38 +59,113 @@ def parse_kwargs(items: list[str]) -> dict:
 
 
 def check_estimators(config: BenchmarkConfig) -> None:
-    """Fail fast, before any rendering, on an unknown estimator or bad arguments."""
-    for spec in config.estimators:
-        make_estimator(spec, **config.estimator_kwargs.get(spec, {}))
+    """Fail fast, before any rendering, on an unknown estimator, bad arguments, a missing or
+    corrupt checkpoint, or two estimators with one name."""
+    make_estimators(config)
 
 
 def run(config: BenchmarkConfig, out: Path, workers: int = 1, ray_address: str | None = None,
         use_ray: bool = False, progress: bool = True) -> Path:
-    """Run (or resume) the pose-and-grasp benchmark into `out`; returns the records path."""
+    """Run (or resume) the pose-and-grasp benchmark into `out`; returns the records path.
+
+    Scenes come back in index order whatever the backend; with `config.objects` the run stops
+    after the scene that brings the evaluated objects to that count, so the set of scenes does
+    not depend on the number of workers."""
     store = RecordStore(out, config)
-    pending = [i for i in range(config.scenes) if scene_id(config, i) not in store.done]
+    target = config.objects
+    counted = store.evaluated_objects() if target else 0
+    pending = [] if target and counted >= target else \
+        [i for i in range(config.scenes) if scene_id(config, i) not in store.done]
     results = run_ray(config, pending, ray_address, workers) if use_ray else run_local(config, pending, workers)
     sheets = out / "qualitative"
-    bar = tqdm(total=config.scenes, initial=config.scenes - len(pending), desc="benchmark", unit="scene",
-               disable=not progress)
-    for result in results:
-        store.add(result.scene, result.records)
-        if result.qualitative is not None:
-            sheets.mkdir(exist_ok=True)
-            qualitative_sheet(result.qualitative, sheets / f"{result.scene}.png")
-        bar.update(1)
-    bar.close()
+    bar = tqdm(total=target or config.scenes, initial=min(counted, target) if target else config.scenes - len(pending),
+               desc=f"benchmark {out.name}", unit="object" if target else "scene", disable=not progress)
+    try:
+        for result in results:
+            store.add(result.scene, result.records)
+            if result.qualitative is not None:
+                sheets.mkdir(exist_ok=True)
+                qualitative_sheet(result.qualitative, sheets / f"{result.scene}.png")
+            if not target:
+                bar.update(1)
+                continue
+            bar.update(min(result.evaluated, target - counted))
+            counted += result.evaluated
+            if counted >= target:
+                break
+    finally:
+        results.close()  # stops the workers: scenes past the target are not recorded
+        bar.close()
+    if target and counted < target:
+        print(f"warning: {out} has {counted} of the {target} objects asked for after {config.scenes} scenes "
+              "(raise --scenes)", file=sys.stderr)
     return store.records_path
 
 
-def summarize(records_path: Path, out: Path, protocol: str = PROTOCOLS[0]) -> str:
-    """Score the records under `protocol` (`eval.score`), write the tables and plots, return the
-    printed report."""
+def run_splits(config: BenchmarkConfig, splits: list[str], out: Path, **kwargs) -> dict[str, Path]:
+    """`run` once per category split (the paper's Table I splits), each into `out/<split>`."""
+    return {split: run(dataclasses.replace(config, categories=SPLITS[split]), out / split, **kwargs)
+            for split in splits}
+
+
+def reported_scenes(config: BenchmarkConfig, records: list[dict]) -> set[str]:
+    """The scenes this run asked for: `config.scenes` of them, or with `config.objects` the scenes
+    in order up to the one that brings the evaluated objects to that count."""
+    if not config.objects:
+        return {scene_id(config, i) for i in range(config.scenes)}
+    objects: dict[str, set] = {}
+    for r in records:
+        if r["gt"] is not None:
+            objects.setdefault(str(r["scene"]), set()).add(r["object"])
+    chosen, counted = set(), 0
+    for scene in sorted(objects):
+        if counted >= config.objects:
+            break
+        chosen.add(scene)
+        counted += len(objects[scene])
+    return chosen
+
+
+def summarize(records_path: Path, out: Path, scenes: set[str] | None = None, protocol: str = PROTOCOLS[0]) -> str:
+    """Score the records (of `scenes` only, when given) under `protocol` (`eval.score`), write the
+    tables, plots and timings.json, return the printed report (AP table, then latency table)."""
     records = read_records(records_path)
+    if scenes is not None:
+        records = [r for r in records if r["scene"] in scenes]
     scores = score(records, protocol=protocol)
     write_outputs(scores, out)
     grasp_bar_chart(records, out / "grasp_success.png")
-    return report(scores.metrics)
+    timings = timing_summary(records)
+    atomic_write_text(out / "timings.json", json.dumps(timings, indent=1) + "\n")
+    return report(scores.metrics) + "\n\nLatency per object\n" + timing_table(timings)
+
+
+def summarize_splits(config: BenchmarkConfig, records: dict[str, Path], out: Path, protocol: str) -> str:
+    """`summarize` each split into `out/<split>`, then out/summary.json and summary.md: the Table I
+    columns of each split (from its own split row) beside the network / solver timings."""
+    summary: dict = {"protocol": protocol, "splits": {}, "timings": {}}
+    lines = ["| split | estimator | " + " | ".join(HEADLINE) + " | ms/obj | network ms/obj | solver ms/obj |",
+             "|" + "---|" * (len(HEADLINE) + 5)]
+    for split, path in records.items():
+        split_config = dataclasses.replace(config, categories=SPLITS[split])
+        summarize(path, out / split, reported_scenes(split_config, read_records(path)), protocol)
+        metrics = json.loads((out / split / "metrics.json").read_text())["splits"].get(split, {})
+        timings = json.loads((out / split / "timings.json").read_text())
+        summary["splits"][split], summary["timings"][split] = metrics, timings
+        for name, row in metrics.items():
+            t = timings.get(name, {})
+            cells = [_cell(row.get(c)) for c in HEADLINE] + [_cell(t.get(k)) for k in
+                                                             ("latency_ms_per_object", "network_ms_per_object",
+                                                              "solver_ms_per_object")]
+            lines.append(f"| {split} | {name} | " + " | ".join(cells) + " |")
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    table = "\n".join(lines)
+    atomic_write_text(out / "summary.md", f"# Pose and grasp per category split (protocol {protocol})\n\n{table}\n")
+    return table
+
+
+def _cell(value) -> str:
+    return "-" if value is None else (f"{value:.1f}" if isinstance(value, float) else str(value))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -87,10 +173,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--estimators", nargs="+", default=list(DEFAULT_ESTIMATORS),
                         help=f"known: {', '.join(list_estimators())}, or package.module:factory")
     parser.add_argument("--estimator-arg", action="append", default=[], metavar="SPEC.KEY=VALUE")
-    parser.add_argument("--split", default="test", choices=("train", "test"))
+    parser.add_argument("--split", default="test", choices=("train", "test"), help="instance split")
     parser.add_argument("--categories", nargs="+", default=None)
-    parser.add_argument("--scenes", type=int, default=20)
-    parser.add_argument("--objects", type=int, nargs=2, default=(1, 4), metavar=("MIN", "MAX"))
+    parser.add_argument("--splits", nargs="+", default=None, choices=[s for s in SPLITS if s != "all"],
+                        help="the paper's category splits, each run into OUT/<split> (instead of --categories)")
+    parser.add_argument("--scenes", type=int, default=None,
+                        help="scenes to run (default 20; with --objects, the most scenes to try, default 10000)")
+    parser.add_argument("--objects", type=int, default=None, metavar="N",
+                        help="stop once N objects (per split) are evaluated")
+    parser.add_argument("--num-objects", type=int, nargs=2, default=(1, 4), metavar=("MIN", "MAX"),
+                        help="objects per scene")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--image-size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
     parser.add_argument("--spp", type=int, default=None)
@@ -100,6 +192,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-grasp", action="store_true", help="pose only, no grasp trials")
     parser.add_argument("--qualitative", type=int, default=3, help="scenes with qualitative sheets")
     parser.add_argument("--mode", default="trials", choices=("trials", "clear"))
+    parser.add_argument("--estimate-timeout", type=float, default=BenchmarkConfig.estimate_timeout_s, metavar="S",
+                        help="an estimate call longer than S seconds is a recorded miss (0: no limit)")
     parser.add_argument("--protocol", default=PROTOCOLS[0], choices=PROTOCOLS,
                         help="scoring protocol (eval.score): all (default) or nocs (the NOCS evaluation code's)")
     parser.add_argument("--out", type=Path, default=Path("out/bench"))
@@ -108,31 +202,43 @@ def main(argv: list[str] | None = None) -> int:
                         help="run scenes as Ray tasks (a local instance without ADDRESS)")
     args = parser.parse_args(argv)
     try:
+        if args.splits and args.categories:
+            raise ValueError("give --splits or --categories, not both")
+        if args.splits and args.mode == "clear":
+            raise ValueError("--splits runs pose-and-grasp trials; --mode clear takes --categories")
+        scenes = args.scenes if args.scenes is not None else (10000 if args.objects else 20)
         fields = dict(estimators=tuple(args.estimators), estimator_kwargs=parse_kwargs(args.estimator_arg),
-                      split=args.split, scenes=args.scenes, seed=args.seed, num_objects=tuple(args.objects),
-                      image_size=tuple(args.image_size), depth_sensor=args.sensor, grasp=not args.no_grasp,
-                      min_visible_pixels=args.min_pixels,
-                      qualitative=args.qualitative)
+                      split=args.split, scenes=scenes, objects=args.objects, seed=args.seed,
+                      num_objects=tuple(args.num_objects), image_size=tuple(args.image_size),
+                      depth_sensor=args.sensor, grasp=not args.no_grasp, min_visible_pixels=args.min_pixels,
+                      qualitative=args.qualitative, estimate_timeout_s=args.estimate_timeout or None)
         if args.categories:
             fields["categories"] = tuple(args.categories)
-        if args.spp:
+        if args.spp is not None:
             fields["spp"] = args.spp
         config = BenchmarkConfig(**fields)
         check_estimators(config)
-    except (ValueError, TypeError, FileNotFoundError) as err:
+    except (ValueError, TypeError, FileNotFoundError, CheckpointError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     start = time.perf_counter()
-    args.out.mkdir(parents=True, exist_ok=True)
-    if args.mode == "clear":
-        from eval.clearing import clearing_table, run_clearing
+    backend = dict(workers=args.workers, ray_address=args.ray or None, use_ray=args.ray is not None)
+    try:
+        if args.mode == "clear":
+            from eval.clearing import clearing_table, run_clearing
 
-        rows = run_clearing(config, args.out, list(range(config.scenes)))
-        print(clearing_table(rows))
-        return 0
-    records = run(config, args.out, args.workers, args.ray or None, use_ray=args.ray is not None)
-    print(summarize(records, args.out, protocol=args.protocol))
-    print(f"\n{config.scenes} scenes in {time.perf_counter() - start:.0f} s this run; outputs in {args.out}")
+            print(clearing_table(run_clearing(config, args.out, list(range(config.scenes)))))
+            return 0
+        if args.splits:
+            print(summarize_splits(config, run_splits(config, args.splits, args.out, **backend), args.out,
+                                   args.protocol))
+        else:
+            records = run(config, args.out, **backend)
+            print(summarize(records, args.out, reported_scenes(config, read_records(records)), args.protocol))
+    except (ValueError, OSError, CheckpointError) as err:  # a refused resume, an unwritable --out, ...
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(f"\n{time.perf_counter() - start:.0f} s this run; outputs in {args.out}")
     return 0
 
 

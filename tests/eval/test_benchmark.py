@@ -15,7 +15,7 @@ from eval.records import read_records
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = dict(split="test", scenes=3, num_objects=(1, 2), image_size=(96, 72), spp=2, depth_sensor="heuristic",
              min_visible_pixels=20, qualitative=1)
-CLI_SMALL = ["--scenes", "3", "--objects", "1", "2", "--image-size", "96", "72", "--spp", "2", "--sensor", "heuristic",
+CLI_SMALL = ["--scenes", "3", "--num-objects", "1", "2", "--image-size", "96", "72", "--spp", "2", "--sensor", "heuristic",
              "--min-pixels", "20", "--qualitative", "1"]
 
 

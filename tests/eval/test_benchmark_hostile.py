@@ -41,7 +41,7 @@ def _cli(out, *extra):
 
 
 @pytest.mark.parametrize("options, message", [
-    (["--spp", "0"], "spp"), (["--spp", "-1"], "spp"), (["--objects", "3", "1"], "lo <= hi"),
+    (["--spp", "0"], "spp"), (["--spp", "-1"], "spp"), (["--num-objects", "3", "1"], "lo <= hi"),
     (["--image-size", "0", "0"], "image_size"), (["--estimators", "oracle", "oracle_0mm_0deg"], "both named"),
     (["--estimators", "oracle", "oracle"], "more than once"),
 ])
@@ -88,7 +88,7 @@ def test_unwritable_out_is_a_one_line_error(tmp_path, capsys):
 
 def test_clear_mode_guards_its_directory_and_survives_a_torn_line(tmp_path, capsys):
     out = tmp_path / "clear"
-    options = ["--mode", "clear", "--scenes", "1", "--objects", "1", "1"]
+    options = ["--mode", "clear", "--scenes", "1", "--num-objects", "1", "1"]
     assert _cli(out, *options) == 0
     rows = (out / "clearing.jsonl").read_text()
     assert (out / "config.json").exists() and rows.count("\n") == 1
