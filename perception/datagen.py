@@ -18,15 +18,13 @@ import numpy as np
 from assets import CATEGORIES
 from perception.stereopose.datagen import DatagenConfig, SceneWorker, stack_samples
 from perception.stereopose.shards import FORMAT, SHARD_FIELDS
+from perception.training.shard_format import empty_arrays
 from perception.training.shard_writer import ShardJob, write_npz, write_shards
 
 
 def empty_shard(crop_size: int) -> dict[str, np.ndarray]:
     """Zero-sample arrays of every field (a shard whose scenes yielded no object)."""
-    dims = {"n": 0, "S": crop_size}
-    fields = dict(SHARD_FIELDS, left_depth=(("n", "S", "S"), "float32"))
-    return {k: np.zeros([dims[d] if d in dims else int(d) for d in shape], dtype)
-            for k, (shape, dtype) in fields.items()}
+    return empty_arrays(dict(SHARD_FIELDS, left_depth=(("n", "S", "S"), "float32")), {"S": crop_size})
 
 
 def write_shard(path: Path, samples: list[dict], crop_size: int) -> int:

@@ -8,12 +8,12 @@ frames at the stored resolution H x W (`DEPTH_FIELDS`). Depths are metres, 0 = n
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from perception.training.shard_format import data_spec, empty_arrays, load_arrays, read_manifest_json
 from perception.training.shard_writer import write_npz
 
 FORMAT = "depth-completion-shards-v1"
@@ -48,55 +48,29 @@ class DepthManifest:
 
     def spec(self) -> dict:
         """The data spec for train.json: the manifest without its shard list, plus totals."""
-        spec = {k: v for k, v in self.raw.items() if k != "shards"}
-        spec.update(path=str(self.root), n_shards=len(self.shards), samples=self.samples)
-        return spec
+        return data_spec(self.raw, self.root, len(self.shards), self.samples)
 
 
 def read_depth_manifest(root: str | Path) -> DepthManifest:
     """Parse DIR/manifest.json; FileNotFoundError / ValueError naming the problem."""
     root = Path(root)
-    path = root / "manifest.json"
-    if not path.is_file():
-        raise FileNotFoundError(f"no depth-completion manifest at {path} "
-                                "(make frames with `python -m perception.baselines.depth_data`)")
-    raw = json.loads(path.read_text())
-    if raw.get("format") != FORMAT:
-        raise ValueError(f"{path}: format is {raw.get('format')!r}, expected {FORMAT!r}")
-    for key in ("width", "height", "max_objects", "split", "shards"):
-        if key not in raw:
-            raise ValueError(f"{path}: missing field {key!r}")
-    shards = []
-    for entry in raw["shards"]:
-        file = root / entry["file"]
-        if not file.is_file():
-            raise FileNotFoundError(f"{path} lists {entry['file']} but {file} does not exist")
-        if int(entry["samples"]) > 0:
-            shards.append((file, int(entry["samples"])))
+    path, raw = read_manifest_json(root, FORMAT, ("width", "height", "max_objects", "split"),
+                                   "python -m perception.baselines.depth_data")
+    shards = [(root / e["file"], int(e["samples"])) for e in raw["shards"] if int(e["samples"]) > 0]
     if not shards:
         raise ValueError(f"{path}: lists no non-empty shard")
     return DepthManifest(root, int(raw["width"]), int(raw["height"]), int(raw["max_objects"]), str(raw["split"]),
                          tuple(shards), raw)
 
 
+def _sizes(height: int, width: int, max_objects: int) -> dict[str, int]:
+    return {"H": height, "W": width, "K_max": max_objects}
+
+
 def load_depth_shard(path: str | Path, expected: int | None, height: int, width: int,
                      max_objects: int) -> dict[str, np.ndarray]:
     """Decode one shard, checking every field's shape and dtype."""
-    path = Path(path)
-    with np.load(path) as data:
-        missing = [k for k in DEPTH_FIELDS if k not in data.files]
-        if missing:
-            raise ValueError(f"{path}: missing arrays {missing}")
-        arrays = {k: data[k] for k in DEPTH_FIELDS}
-    n = len(arrays["scene"])
-    if expected is not None and n != expected:
-        raise ValueError(f"{path}: holds {n} frames but the manifest says {expected}")
-    sizes = {"n": n, "H": height, "W": width, "K_max": max_objects}
-    for key, (shape, dtype) in DEPTH_FIELDS.items():
-        want = tuple(sizes[d] if d in sizes else int(d) for d in shape)
-        if arrays[key].shape != want or arrays[key].dtype != np.dtype(dtype):
-            raise ValueError(f"{path}: {key} must be {want} {dtype}, got {arrays[key].shape} {arrays[key].dtype}")
-    return arrays
+    return load_arrays(path, DEPTH_FIELDS, _sizes(height, width, max_objects), expected, "frames")
 
 
 def write_depth_shard(path: Path, frames: list[dict[str, np.ndarray]], height: int, width: int,
@@ -105,8 +79,6 @@ def write_depth_shard(path: Path, frames: list[dict[str, np.ndarray]], height: i
     if frames:
         arrays = {k: np.stack([f[k] for f in frames]).astype(DEPTH_FIELDS[k][1]) for k in DEPTH_FIELDS}
     else:
-        sizes = {"n": 0, "H": height, "W": width, "K_max": max_objects}
-        arrays = {k: np.zeros([sizes[d] if d in sizes else int(d) for d in shape], dtype)
-                  for k, (shape, dtype) in DEPTH_FIELDS.items()}
+        arrays = empty_arrays(DEPTH_FIELDS, _sizes(height, width, max_objects))
     write_npz(path, arrays)
     return len(frames)

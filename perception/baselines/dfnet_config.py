@@ -10,7 +10,7 @@ backdrop pixels are clipped to 1.3 m in input and target alike.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import partial
 
 from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, preset
@@ -69,17 +69,10 @@ DFNET_TRAIN = partial(TrainConfig, batch_size=8, lr=1e-3, lr_milestones=(0.5, 0.
 
 
 @dataclass
-class DFNetConfig(RunConfig):
-    """Everything that defines a DFNet model and its training."""
-
-    model: DFNetModelConfig = field(default_factory=DFNetModelConfig)
-    """Network shape and depth range."""
-    loss: DepthLossConfig = field(default_factory=DepthLossConfig)
-    """Loss weights."""
-    data: DepthDataConfig = field(default_factory=DepthDataConfig)
-    """Loader settings."""
-    train: TrainConfig = field(default_factory=DFNET_TRAIN)
-    """Optimisation schedule."""
+class DFNetConfig(RunConfig, model=DFNetModelConfig, loss=DepthLossConfig, data=DepthDataConfig,
+                  train=DFNET_TRAIN):
+    """Everything that defines a DFNet model and its training: network shape and depth range
+    (`model`), loss weights (`loss`), loader settings (`data`), schedule (`train`)."""
 
 
 def paper_dfnet_config() -> DFNetConfig:

@@ -4,7 +4,7 @@
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import partial
 
 from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, preset
@@ -53,17 +53,10 @@ KEYPOSE_TRAIN = partial(TrainConfig, lr=1e-3, steps=30000)
 
 
 @dataclass
-class KeyPoseConfig(RunConfig):
-    """Everything that defines a KeyPose-style model and its training."""
-
-    model: KeyPoseModelConfig = field(default_factory=KeyPoseModelConfig)
-    """Network shape."""
-    loss: KeyPoseLossConfig = field(default_factory=KeyPoseLossConfig)
-    """Loss weights."""
-    data: KeyPoseDataConfig = field(default_factory=KeyPoseDataConfig)
-    """Normalisation and augmentation."""
-    train: TrainConfig = field(default_factory=KEYPOSE_TRAIN)
-    """Optimisation schedule."""
+class KeyPoseConfig(RunConfig, model=KeyPoseModelConfig, loss=KeyPoseLossConfig, data=KeyPoseDataConfig,
+                    train=KEYPOSE_TRAIN):
+    """Everything that defines a KeyPose-style model and its training: network shape (`model`),
+    loss weights (`loss`), normalisation and augmentation (`data`), schedule (`train`)."""
 
 
 def paper_keypose_config() -> KeyPoseConfig:

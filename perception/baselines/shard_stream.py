@@ -15,9 +15,9 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from torch.utils.data import IterableDataset, get_worker_info
+from torch.utils.data import IterableDataset
 
-from perception.training.batches import collate, endless, make_loader
+from perception.training.batches import collate, endless, epochs, make_loader
 
 Arrays = dict[str, np.ndarray]
 LoadFn = Callable[[Path, int], Arrays]
@@ -45,23 +45,7 @@ class ShardStream(IterableDataset):
         return sum(n for _, n in self.shards)
 
     def __iter__(self):
-        info = get_worker_info()
-        worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
-        epoch, produced = self.start_epoch, 0
-        while True:
-            yielded_any = False
-            for sample in self._epoch(epoch, worker, workers):
-                yielded_any = True
-                yield sample
-                produced += 1
-                if self.max_samples is not None and produced >= self.max_samples:
-                    return
-            if not self.repeat:
-                return
-            if not yielded_any:
-                raise RuntimeError(f"a whole epoch gave no usable sample ({self.skipped} skipped); "
-                                   "check the data and the filters")
-            epoch += 1
+        return epochs(self._epoch, self.start_epoch, self.repeat, self.max_samples)
 
     def _epoch(self, epoch: int, worker: int, workers: int):
         order = list(range(len(self.shards)))

@@ -4,7 +4,7 @@
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, preset
 
@@ -80,17 +80,10 @@ class SPDDataConfig(ImageDataConfig):
 
 
 @dataclass
-class SPDConfig(RunConfig):
-    """Everything that defines an SPD-style model and its training."""
-
-    model: SPDModelConfig = field(default_factory=SPDModelConfig)
-    """Network shape."""
-    loss: SPDLossConfig = field(default_factory=SPDLossConfig)
-    """Loss weights."""
-    data: SPDDataConfig = field(default_factory=SPDDataConfig)
-    """Sampling and augmentation."""
-    train: TrainConfig = field(default_factory=TrainConfig)
-    """Optimisation schedule (the shared defaults are SPD's: batch 32, lr 1e-4, 40k steps)."""
+class SPDConfig(RunConfig, model=SPDModelConfig, loss=SPDLossConfig, data=SPDDataConfig):
+    """Everything that defines an SPD-style model and its training: network shape (`model`), loss
+    weights (`loss`), sampling and augmentation (`data`); the shared schedule defaults (`train`)
+    are SPD's: batch 32, lr 1e-4, 40k steps."""
 
 
 def paper_spd_config() -> SPDConfig:

@@ -17,7 +17,7 @@ from perception.baselines.depth_shards import read_depth_manifest
 from perception.baselines.dfnet import DFNet
 from perception.baselines.dfnet_config import DFNetConfig, get_dfnet_config
 from perception.training.batches import LossFn, stream_training
-from perception.training.cli import TrainCommand, train_main
+from perception.training.cli import TrainCommand
 from perception.training.loop import ModelTraining, TrainRun
 
 CURVE_TERMS = ("total", "depth_mse", "normal", "object_rmse")
@@ -42,10 +42,7 @@ def dfnet_training(run: TrainRun) -> ModelTraining:
 
 COMMAND = TrainCommand(module="perception.baselines.train_dfnet", doc=__doc__, presets=get_dfnet_config,
                        samples=lambda data, config: read_depth_manifest(data).samples, build=dfnet_training)
-
-
-def main(argv: list[str] | None = None) -> dict:
-    return train_main(COMMAND, argv)
+main = COMMAND.main
 
 
 if __name__ == "__main__":

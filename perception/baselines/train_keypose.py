@@ -17,8 +17,9 @@ from perception.baselines.keypose_config import KeyPoseConfig, get_keypose_confi
 from perception.baselines.keypose_data import keypose_stream
 from perception.baselines.keypose_loss import KeyPoseLoss
 from perception.baselines.keypose_model import KeyPoseNet
+from perception.stereopose.shards import read_manifest
 from perception.training.batches import LossFn, stream_training
-from perception.training.cli import TrainCommand, train_main
+from perception.training.cli import TrainCommand
 from perception.training.loop import ModelTraining, TrainRun
 
 CURVE_TERMS = ("total", "uv", "disparity", "point_3d", "spread")
@@ -43,21 +44,18 @@ def keypose_loss_fn(loss: KeyPoseLoss) -> LossFn:
 def keypose_training(run: TrainRun) -> ModelTraining:
     """The KeyPose network of `run.config` (keypoint table of the training split) with its loss and stream."""
     config = run.config
-    manifest = keypose_stream(run.data, config)[1]
+    manifest = read_manifest(run.data)
     instances = manifest.raw.get("generator", {}).get("instances")
     return stream_training(run, title="KeyPose", model=keypose_model(config, manifest.split, instances),
                            loss=keypose_loss_fn(KeyPoseLoss(config.loss, config.model.crop_size).to(run.device)),
                            open_stream=lambda root, **options: keypose_stream(root, config, **options)[0],
-                           manifest_of=lambda root: keypose_stream(root, config)[1], curve_terms=CURVE_TERMS,
+                           manifest_of=read_manifest, curve_terms=CURVE_TERMS,
                            info={"keypoint_table": {"split": manifest.split, "instances": instances}})
 
 
 COMMAND = TrainCommand(module="perception.baselines.train_keypose", doc=__doc__, presets=get_keypose_config,
-                       samples=lambda data, config: keypose_stream(data, config)[1].samples, build=keypose_training)
-
-
-def main(argv: list[str] | None = None) -> dict:
-    return train_main(COMMAND, argv)
+                       samples=lambda data, config: read_manifest(data).samples, build=keypose_training)
+main = COMMAND.main
 
 
 if __name__ == "__main__":

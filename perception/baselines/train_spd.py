@@ -17,8 +17,9 @@ from perception.baselines.spd_config import get_spd_config
 from perception.baselines.spd_data import spd_stream
 from perception.baselines.spd_loss import SPDLoss
 from perception.baselines.spd_model import SPDNet
+from perception.stereopose.shards import read_manifest
 from perception.training.batches import LossFn, stream_training
-from perception.training.cli import TrainCommand, train_main
+from perception.training.cli import TrainCommand
 from perception.training.loop import ModelTraining, TrainRun
 
 CURVE_TERMS = ("total", "corr", "chamfer", "entropy", "deform")
@@ -41,16 +42,13 @@ def spd_training(run: TrainRun) -> ModelTraining:
     config = run.config
     return stream_training(run, title="SPD", model=SPDNet(config.model), loss=spd_loss_fn(SPDLoss(config.loss)),
                            open_stream=lambda root, **options: spd_stream(root, config, **options)[0],
-                           manifest_of=lambda root: spd_stream(root, config)[1], curve_terms=CURVE_TERMS,
+                           manifest_of=read_manifest, curve_terms=CURVE_TERMS,
                            info={"depth": "left_depth (exact) with corrupt_depth augmentation"}, val_extra=nocs_l1)
 
 
 COMMAND = TrainCommand(module="perception.baselines.train_spd", doc=__doc__, presets=get_spd_config,
-                       samples=lambda data, config: spd_stream(data, config)[1].samples, build=spd_training)
-
-
-def main(argv: list[str] | None = None) -> dict:
-    return train_main(COMMAND, argv)
+                       samples=lambda data, config: read_manifest(data).samples, build=spd_training)
+main = COMMAND.main
 
 
 if __name__ == "__main__":

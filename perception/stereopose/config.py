@@ -9,7 +9,7 @@ The three ablation switches of the paper are `model.back_view` (A), `model.paral
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import partial
 
 from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, apply_overrides, preset
@@ -119,17 +119,11 @@ STEREOPOSE_TRAIN = partial(StereoPoseTrainConfig, steps=60000, val_every=2000, v
 
 
 @dataclass
-class StereoPoseConfig(RunConfig):
-    """Everything that defines a StereoPose model and its training."""
-
-    model: ModelConfig = field(default_factory=ModelConfig)
-    """Network shape and ablation switches A, B."""
-    loss: LossConfig = field(default_factory=LossConfig)
-    """Loss weights and ablation switch C."""
-    data: DataConfig = field(default_factory=DataConfig)
-    """Loader settings."""
-    train: StereoPoseTrainConfig = field(default_factory=STEREOPOSE_TRAIN)
-    """Optimisation schedule and epipolar warm-up."""
+class StereoPoseConfig(RunConfig, model=ModelConfig, loss=LossConfig, data=DataConfig,
+                       train=STEREOPOSE_TRAIN):
+    """Everything that defines a StereoPose model and its training: network shape and ablation
+    switches A, B (`model`), loss weights and ablation switch C (`loss`), loader settings (`data`),
+    optimisation schedule and epipolar warm-up (`train`)."""
 
 
 def paper_config() -> StereoPoseConfig:

@@ -15,14 +15,14 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-from torch.utils.data import IterableDataset, get_worker_info
+from torch.utils.data import IterableDataset
 
 from assets import CATEGORIES
 from perception.stereopose.config import StereoPoseConfig
 from perception.stereopose.preprocess import (colour_jitter, nearest_source_index, normalize_rgb,
                                               pixels_to_uv, resize_rgb_area, sample_mask_pixels)
 from perception.stereopose.shards import NOCS_DIVISOR, load_shard, read_manifest
-from perception.training.batches import collate, make_loader  # noqa: F401  (the loader of these samples)
+from perception.training.batches import collate, epochs, make_loader  # noqa: F401  (collate, make_loader: the loader of these samples)
 
 VIEWS = ("left", "right")
 SURFACES = ("front", "back")
@@ -83,18 +83,7 @@ class ShardDataset(IterableDataset):
         self.repeat, self.start_epoch, self.max_samples = repeat, int(start_epoch), max_samples
 
     def __iter__(self):
-        info = get_worker_info()
-        worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
-        epoch, produced = self.start_epoch, 0
-        while True:
-            for sample in self._epoch(epoch, worker, workers):
-                yield sample
-                produced += 1
-                if self.max_samples is not None and produced >= self.max_samples:
-                    return
-            if not self.repeat:
-                return
-            epoch += 1
+        return epochs(self._epoch, self.start_epoch, self.repeat, self.max_samples)
 
     def _epoch(self, epoch: int, worker: int, workers: int):
         shards = self.manifest.shards

@@ -5,11 +5,12 @@ per-object samples with S x S crops; see `SHARD_FIELDS` for every array's shape 
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from perception.training.shard_format import data_spec, load_arrays, read_manifest_json
 
 FORMAT = "stereopose-shards-v1"
 
@@ -70,29 +71,14 @@ class Manifest:
 
     def spec(self) -> dict:
         """The data spec for train.json: the manifest without its shard list, plus totals."""
-        spec = {k: v for k, v in self.raw.items() if k != "shards"}
-        spec.update(path=str(self.root), n_shards=len(self.shards), samples=self.samples)
-        return spec
+        return data_spec(self.raw, self.root, len(self.shards), self.samples)
 
 
 def read_manifest(root: str | Path) -> Manifest:
     """Parse and check DIR/manifest.json; raise FileNotFoundError / ValueError naming the problem."""
     root = Path(root)
-    path = root / "manifest.json"
-    if not path.is_file():
-        raise FileNotFoundError(f"no shard manifest at {path} (make shards with `python -m perception.datagen`)")
-    raw = json.loads(path.read_text())
-    if raw.get("format") != FORMAT:
-        raise ValueError(f"{path}: format is {raw.get('format')!r}, expected {FORMAT!r}")
-    for key in ("crop_size", "split", "categories", "shards"):
-        if key not in raw:
-            raise ValueError(f"{path}: missing field {key!r}")
-    shards = []
-    for entry in raw["shards"]:
-        file = root / entry["file"]
-        if not file.is_file():
-            raise FileNotFoundError(f"{path} lists {entry['file']} but {file} does not exist")
-        shards.append(ShardInfo(file, int(entry["samples"]), tuple(entry.get("scenes", (0, 0)))))
+    path, raw = read_manifest_json(root, FORMAT, ("crop_size", "split", "categories"), "python -m perception.datagen")
+    shards = [ShardInfo(root / e["file"], int(e["samples"]), tuple(e.get("scenes", (0, 0)))) for e in raw["shards"]]
     if not shards:
         raise ValueError(f"{path}: lists no shards")
     return Manifest(root, int(raw["crop_size"]), str(raw["split"]), tuple(raw["categories"]),
@@ -101,19 +87,4 @@ def read_manifest(root: str | Path) -> Manifest:
 
 def load_shard(path: str | Path, crop_size: int, expected_samples: int | None = None) -> dict[str, np.ndarray]:
     """Decode one shard into arrays, checking every field of `SHARD_FIELDS` (shape and dtype)."""
-    path = Path(path)
-    with np.load(path) as data:
-        missing = [k for k in SHARD_FIELDS if k not in data.files]
-        if missing:
-            raise ValueError(f"{path}: missing arrays {missing}")
-        arrays = {k: data[k] for k in SHARD_FIELDS}
-    n = len(arrays["category"])
-    if expected_samples is not None and n != expected_samples:
-        raise ValueError(f"{path}: holds {n} samples but the manifest says {expected_samples}")
-    sizes = {"n": n, "S": crop_size}
-    for key, (shape, dtype) in SHARD_FIELDS.items():
-        want = tuple(sizes[d] if d in sizes else int(d) for d in shape)
-        got = arrays[key]
-        if got.shape != want or got.dtype != np.dtype(dtype):
-            raise ValueError(f"{path}: {key} must be {want} {dtype}, got {got.shape} {got.dtype}")
-    return arrays
+    return load_arrays(path, SHARD_FIELDS, {"S": crop_size}, expected_samples)

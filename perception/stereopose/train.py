@@ -50,8 +50,7 @@ def build_config(args: argparse.Namespace) -> StereoPoseConfig:
     return cli.build_config(COMMAND, args)
 
 
-def main(argv: list[str] | None = None) -> dict:
-    return cli.train_main(COMMAND, argv)
+main = COMMAND.main
 
 
 if __name__ == "__main__":

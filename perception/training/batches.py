@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Callable, Iterable, Iterator
 import numpy as np
 import torch
 from torch import nn
-from torch.utils.data import DataLoader, IterableDataset
+from torch.utils.data import DataLoader, IterableDataset, get_worker_info
 
 if TYPE_CHECKING:
     from perception.training.loop import TrainRun
@@ -22,6 +22,29 @@ if TYPE_CHECKING:
 Batch = dict[str, torch.Tensor]
 LossFn = Callable[[nn.Module, Batch], dict[str, torch.Tensor]]
 OpenStream = Callable[..., IterableDataset]
+
+
+def epochs(epoch_samples: Callable[[int, int, int], Iterable[dict]], start_epoch: int, repeat: bool,
+           max_samples: int | None) -> Iterator[dict]:
+    """The samples of a stream, epoch after epoch: `epoch_samples(epoch, worker, workers)` gives one
+    epoch's samples for this DataLoader worker; stops after one epoch unless `repeat`, and after
+    `max_samples` samples (per worker). RuntimeError when a repeating stream's epoch is empty."""
+    info = get_worker_info()
+    worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
+    epoch, produced = start_epoch, 0
+    while True:
+        yielded_any = False
+        for sample in epoch_samples(epoch, worker, workers):
+            yielded_any = True
+            yield sample
+            produced += 1
+            if max_samples is not None and produced >= max_samples:
+                return
+        if not repeat:
+            return
+        if not yielded_any:
+            raise RuntimeError(f"epoch {epoch} gave no usable sample; check the data and the filters")
+        epoch += 1
 
 
 def collate(samples: list[dict[str, np.ndarray]]) -> Batch:

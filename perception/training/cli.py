@@ -2,7 +2,7 @@
 
     COMMAND = TrainCommand(module="perception.baselines.train_spd", doc=__doc__, presets=get_spd_config,
                            samples=spd_samples, build=spd_training)
-    def main(argv=None): return train_main(COMMAND, argv)
+    main = COMMAND.main                      # main(argv=None) -> the train.json record
 
 Every command takes --config, --data, --val-data, --out, --steps/--epochs, --batch-size, --lr,
 --workers, --seed, --resume, --device, --threads, --set, --max-minutes, --no-progress, plus the
@@ -43,6 +43,10 @@ class TrainCommand:
     """The command's own flags as 'section.field=value' overrides."""
     summary_terms: tuple[str, ...] | None = None
     """Final loss terms printed at the end (None: all)."""
+
+    def main(self, argv: list[str] | None = None) -> dict:
+        """The command's entry point (see `train_main`)."""
+        return train_main(self, argv)
 
 
 def add_common_arguments(p: argparse.ArgumentParser, default_config: str = "cpu") -> None:

@@ -2,16 +2,15 @@
 'section.field=value' overrides and presets.
 
     @dataclass
-    class MyConfig(RunConfig):                       # name + train come from RunConfig
-        model: MyModelConfig = field(default_factory=MyModelConfig)
-        train: TrainConfig = field(default_factory=partial(TrainConfig, steps=3000))
+    class MyConfig(RunConfig, model=MyModelConfig, train=partial(TrainConfig, steps=3000)):
+        pass                                           # fields: name, train, model
 
     cfg = apply_overrides(MyConfig(), ["train.lr=3e-4", "model.width=32"])
     same = MyConfig.from_json(cfg.to_json())
 
-A model's config declares only its own sections and its own train fields (by subclassing
-`TrainConfig`); `from_dict` fills missing keys from the config class's defaults, so a nested
-section keeps its model's default values rather than `TrainConfig`'s.
+A model's config declares only its own sections (class keywords, see `RunConfig`) and its own
+train fields (by subclassing `TrainConfig`); `from_dict` fills missing keys from the config
+class's defaults, so a nested section keeps its model's default values rather than `TrainConfig`'s.
 """
 from __future__ import annotations
 
@@ -19,6 +18,7 @@ import dataclasses
 import json
 import typing
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Callable, TypeVar
 
 C = TypeVar("C")
@@ -70,12 +70,34 @@ class ImageDataConfig:
 @dataclass
 class RunConfig:
     """Base of a model's whole config: the preset name and the schedule, with JSON round trip.
-    Subclasses add their sections (model, loss, data, ...) and may narrow `train`'s type/default."""
+
+    A subclass names its sections as class keywords, each a dataclass (or a partial of one, to
+    change its defaults), and they become fields in that order after `name`:
+
+        @dataclass
+        class SPDConfig(RunConfig, model=SPDModelConfig, loss=SPDLossConfig, data=SPDDataConfig):
+            ...
+
+    By convention `model` is the network shape, `loss` the loss weights, `data` the loader's
+    normalisation and augmentation, and `train` (default `TrainConfig`) the optimisation schedule.
+    """
 
     name: str = "paper"
     """Preset the config started from."""
     train: TrainConfig = field(default_factory=TrainConfig)
     """Optimisation schedule."""
+
+    def __init_subclass__(cls, **sections: Callable[[], object]) -> None:
+        """Declare each keyword as a field `name: dataclass = field(default_factory=factory)`."""
+        super().__init_subclass__()
+        annotations = dict(cls.__dict__.get("__annotations__", {}))
+        for name, factory in sections.items():
+            kind = factory.func if isinstance(factory, partial) else factory
+            if not dataclasses.is_dataclass(kind):
+                raise TypeError(f"{cls.__name__}: section {name!r} must be a dataclass or a partial of one, got {kind!r}")
+            annotations[name] = kind
+            setattr(cls, name, field(default_factory=factory))
+        cls.__annotations__ = annotations
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)

@@ -27,7 +27,11 @@ def _sections(cls):
 @pytest.mark.parametrize("cls, presets, shipped", CONFIGS)
 def test_every_config_extends_the_base_and_each_field_it_declares_has_a_docstring(cls, presets, shipped):
     assert issubclass(cls, RunConfig) and isinstance(cls().train, TrainConfig)
+    for name in ("model", "loss", "data", "train"):        # sections declared as class keywords
+        assert f"`{name}`" in cls.__doc__, f"{cls.__name__}'s docstring does not say what {name} holds"
     for section in {*_sections(cls), TrainConfig, RunConfig}:
+        if section is cls:
+            continue
         source = inspect.getsource(section)
         for name in section.__dict__.get("__annotations__", {}):
             line = next(line for line in source.splitlines() if line.strip().startswith(f"{name}:"))
@@ -39,6 +43,16 @@ def test_shipped_config_json_parses_to_the_same_values(cls, presets, shipped):
     config = load_config(CHECKPOINT_ROOT / shipped, cls)
     assert json.loads(config_to_json(config)) == json.loads((CHECKPOINT_ROOT / shipped / "config.json").read_text())
     assert cls.from_json(config.to_json()) == config and config.name == "cpu"
+
+
+def test_section_keywords_become_typed_fields_and_bad_ones_are_refused():
+    assert [f.name for f in dataclasses.fields(StereoPoseConfig)] == ["name", "train", "model", "loss", "data"]
+    assert StereoPoseConfig().train.steps == 60000 and isinstance(StereoPoseConfig().train, StereoPoseTrainConfig)
+    assert StereoPoseConfig().model is not StereoPoseConfig().model               # a fresh section each time
+    with pytest.raises(TypeError, match="section 'model' must be a dataclass"):
+        @dataclasses.dataclass
+        class Bad(RunConfig, model=dict):
+            pass
 
 
 def test_missing_keys_take_the_models_defaults_not_the_base_ones():
