@@ -17,10 +17,18 @@ import numpy as np
 
 from envs.backend import BackendChoice, activate, select_backend
 from envs.camera import CV_TO_MITSUBA, StereoRig
+from envs.guides import GUIDE_INTEGRATOR, register as register_guides
 from envs.scene import GlassMaterial, SceneSpec
 from envs.textures import TextureSpec, dot_pattern, make_texture, srgb_to_linear
 
 HIDDEN_Z = -50.0
+SAMPLERS = ("independent", "stratified", "multijitter", "ldsampler")
+"""Mitsuba samplers a RenderConfig may name."""
+GUIDE_SPP = 4
+"""Samples per pixel of the denoiser's albedo and normal guides (anti-aliased edges)."""
+DENOISE_GUIDES = ("none", "first_hit", "through_glass")
+"""What OIDN is fed beside the colour: nothing, Mitsuba's `aov` albedo and normal at the first
+hit (albedo 0 on glass), or `envs.guides`' albedo at the end of the specular chain."""
 
 
 @dataclass(frozen=True)
@@ -29,10 +37,24 @@ class RenderConfig:
 
     width: int = 640
     height: int = 480
-    spp: int = 16
-    """Samples per pixel for the RGB views (16: ~1.2 s per 640x480 view on 2 cores, llvm)."""
+    spp: int = 4
+    """Samples per pixel for the RGB views. 4 + OIDN: glass pixels ~6 dB cleaner than the old
+    16 spp raw in about a third to a half of its time (results/bench_quality.json); above 4 spp
+    the denoised glass PSNR rises only slowly (8 spp: +0.7 dB for ~1.5x the time)."""
     ir_spp: int = 8
     """Samples per pixel for the IR views."""
+    denoise: bool = True
+    """Denoise the RGB views with Intel Open Image Denoise (IR views stay raw)."""
+    denoise_guides: str = "none"
+    """Auxiliary images fed to the denoiser, one of DENOISE_GUIDES. "none" measured best on glass
+    pixels and cheapest (results/bench_quality.json): first-hit guides have albedo 0 on glass,
+    and through-glass guides gain 0.3 dB on the whole image for ~40 % of a 4-spp render."""
+    sampler: str = "independent"
+    """Mitsuba sampler of every view: one of SAMPLERS ("stratified"/"multijitter" round spp up
+    to a square, "ldsampler" to a power of two)."""
+    sample_dark_lights: bool = False
+    """Give unused (radiance 0) area lights emitter-sampling weight 1 as before issue 14; only
+    for reproducing the old noise in comparisons."""
     max_depth: int = 16
     """Path length limit; thick glass needs many interfaces."""
     max_objects: int = 8
@@ -50,6 +72,22 @@ class RenderConfig:
     """Fraction of the visible lighting that reaches the IR cameras."""
     pattern_seed: int = 0
     """Seed of the projector's dot pattern (fixed per device, like a real projector)."""
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height", "spp", "ir_spp", "max_depth", "max_objects", "texture_size"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        lights = self.max_lights
+        if isinstance(lights, bool) or not isinstance(lights, (int, np.integer)) or lights < 0:
+            raise ValueError(f"max_lights must be an integer >= 0, got {self.max_lights!r}")
+        for name in ("denoise", "sample_dark_lights", "rough_glass", "opaque"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"{name} must be a bool (True or False), got {getattr(self, name)!r}")
+        if self.sampler not in SAMPLERS:
+            raise ValueError(f"sampler must be one of {SAMPLERS}, got {self.sampler!r}")
+        if self.denoise_guides not in DENOISE_GUIDES:
+            raise ValueError(f"denoise_guides must be one of {DENOISE_GUIDES}, got {self.denoise_guides!r}")
 
 
 def assign(params, key: str, value) -> None:
@@ -136,7 +174,7 @@ class MitsubaScene:
             "sensor": {"type": "perspective", "fov_axis": "x", "fov": 60.0, "near_clip": 0.01, "far_clip": 100.0,
                        "film": {"type": "hdrfilm", "width": c.width, "height": c.height,
                                 "rfilter": {"type": "box"}, "pixel_format": "rgb"},
-                       "sampler": {"type": "independent", "sample_count": c.spp}},
+                       "sampler": {"type": c.sampler, "sample_count": c.spp}},
             "table": {"type": "rectangle", "to_world": mi.ScalarTransform4f().scale([1.5, 1.5, 1.0]),
                       "bsdf": {"type": "diffuse", "reflectance": {"type": "bitmap", "bitmap": self._bitmap(tex)}}},
             "backdrop": {"type": "rectangle",
@@ -157,6 +195,7 @@ class MitsubaScene:
             self._meshes.append(mesh)
         self.scene = _load_scene(mi, d)
         self.params = mi.traverse(self.scene)
+        self._guide_integrators: dict = {}
         self.object_scene = _load_scene(mi, {"type": "scene", **{f"obj{k}": mi.Mesh(f"obj{k}", 3, 1)
                                                                   for k in range(c.max_objects)}})
         self.object_params = mi.traverse(self.object_scene)
@@ -231,9 +270,13 @@ class MitsubaScene:
                 p[f"light{k}.to_world"] = mi.ScalarTransform4f(_rectangle_to_world(
                     light.centre, (1, 0, 0), (0, -1, 0), light.size / 2, light.size / 2))
                 p[f"light{k}.emitter.radiance.value"] = mi.Color3f(*light.radiance)
+                lit = max(light.radiance) > 0 or c.sample_dark_lights
+                p[f"light{k}.emitter.sampling_weight"] = 1.0 if lit else 0.0
             else:
                 p[f"light{k}.to_world"] = mi.ScalarTransform4f(_rectangle_to_world((0, 0, HIDDEN_Z), (1, 0, 0), (0, -1, 0), 1e-3, 1e-3))
                 p[f"light{k}.emitter.radiance.value"] = mi.Color3f(0.0, 0.0, 0.0)
+                # No light samples wasted on an unused (dark) light.
+                p[f"light{k}.emitter.sampling_weight"] = 1.0 if c.sample_dark_lights else 0.0
         p["projector.to_world"] = mi.ScalarTransform4f(spec.rig.T_world_projector @ CV_TO_MITSUBA)
         p["sensor.x_fov"] = spec.rig.intrinsics.fov_x_deg
         p.update()
@@ -272,12 +315,43 @@ class MitsubaScene:
         p.update()
 
     def render(self, T_world_camera: np.ndarray, spp: int, seed: int,
-               window: tuple[int, int, int, int] | None = None) -> np.ndarray:
+               window: tuple[int, int, int, int] | None = None, aovs: bool = False) -> np.ndarray:
         """(H, W, 3) float32 linear radiance seen from the OpenCV pose `T_world_camera`.
 
         `window` = (x0, y0, width, height) renders only that pixel rectangle of the image
-        (returned as (height, width, 3)); the pixels are those of the full image.
+        (returned as (height, width, 3)); the pixels are those of the full image. With `aovs`
+        the result is (H, W, 9): radiance, then `render_guides`' six channels (config's kind).
         """
+        if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)) or spp < 1:
+            raise ValueError(f"spp must be an integer >= 1, got {spp!r}")  # Mitsuba itself dies of SIGFPE
+        self._set_view(T_world_camera, window)
+        image = np.asarray(self.mi.render(self.scene, spp=int(spp), seed=seed), dtype=np.float32)
+        return np.concatenate([image, self._guides(seed, self.config.denoise_guides)], axis=2) if aovs else image
+
+    def render_guides(self, T_world_camera: np.ndarray, seed: int, window: tuple[int, int, int, int] | None = None,
+                      kind: str | None = None) -> np.ndarray:
+        """(H, W, 6) denoiser guides from a GUIDE_SPP pass: albedo in [0, 1] and the first hit's
+        world-space shading normal in [-1, 1] (0 where nothing is hit). `kind` (default: the
+        config's) "first_hit": albedo there (0 on glass, which has no diffuse lobe);
+        "through_glass": albedo where the specular chain ends, times its tint."""
+        self._set_view(T_world_camera, window)
+        return self._guides(seed, kind or self.config.denoise_guides)
+
+    def _guides(self, seed: int, kind: str) -> np.ndarray:
+        if kind not in DENOISE_GUIDES[1:]:
+            raise ValueError(f"guide kind must be one of {DENOISE_GUIDES[1:]}, got {kind!r}")
+        if kind not in self._guide_integrators:
+            if kind == "first_hit":  # a pass of its own: nested around the path integrator it costs ~0.6 s/view
+                description = {"type": "aov", "aovs": "albedo:albedo,normal:sh_normal"}
+            else:
+                register_guides(self.mi)
+                description = {"type": GUIDE_INTEGRATOR}
+            self._guide_integrators[kind] = self.mi.load_dict(description, parallel=False)
+        guides = self.mi.render(self.scene, spp=GUIDE_SPP, seed=seed, integrator=self._guide_integrators[kind])
+        return np.asarray(guides, dtype=np.float32)[..., -6:]
+
+    def _set_view(self, T_world_camera: np.ndarray, window: tuple[int, int, int, int] | None) -> None:
+        """Point the sensor at `T_world_camera` (OpenCV pose) and crop the film to `window`."""
         mi, p, c = self.mi, self.params, self.config
         x0, y0, w, h = window if window is not None else (0, 0, c.width, c.height)
         if w < 1 or h < 1 or x0 < 0 or y0 < 0 or x0 + w > c.width or y0 + h > c.height:
@@ -290,5 +364,3 @@ class MitsubaScene:
         p["sensor.to_world"] = mi.ScalarTransform4f(np.asarray(T_world_camera, float) @ CV_TO_MITSUBA)
         p.set_dirty("sensor.to_world")
         p.update()
-        image = mi.render(self.scene, spp=spp, seed=seed)
-        return np.asarray(image, dtype=np.float32)

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from envs.denoise import Denoiser
 from envs.gt_maps import RayCaster, ViewTruth, view_truth
 from envs.mitsuba_scene import MitsubaScene, RenderConfig
 from envs.scene import SceneSpec
@@ -37,6 +38,11 @@ class RenderOutput:
     """Wall seconds per stage."""
 
 
+def make_denoiser(backend: str, threads: int) -> Denoiser:
+    """OIDN on CUDA when Mitsuba renders on cuda, else on the CPU with Dr.Jit's thread count."""
+    return Denoiser("cuda") if backend == "cuda" else Denoiser("cpu", threads=threads)
+
+
 def exposure_gain(linear: np.ndarray, key: float = 0.18) -> float:
     """Auto-exposure: the gain that maps the image's log-average luminance to `key`."""
     lum = linear @ np.array([0.2126, 0.7152, 0.0722], np.float32)
@@ -55,6 +61,7 @@ class StereoRenderer:
         self.heuristic = heuristic
         self.scene = MitsubaScene(config, backend)
         self.caster = RayCaster(self.scene)
+        self.denoiser = make_denoiser(self.backend, self.scene.dr.thread_count()) if config.denoise else None
 
     @property
     def backend(self) -> str:
@@ -80,10 +87,13 @@ class StereoRenderer:
         self.scene.load(spec)
         self.scene.set_lighting("rgb")
         lap("load")
-        left_lin = self.scene.render(spec.rig.T_world_left, c.spp, seed)
+        left_raw = self.scene.render(spec.rig.T_world_left, c.spp, seed, aovs=self.guided)
         lap("rgb_left")
-        right_lin = self.scene.render(spec.rig.T_world_right, c.spp, seed + 1)
+        right_raw = self.scene.render(spec.rig.T_world_right, c.spp, seed + 1, aovs=self.guided)
         lap("rgb_right")
+        left_lin, right_lin = self.finish_rgb(left_raw), self.finish_rgb(right_raw)
+        if c.denoise:
+            lap("denoise")
         gain = exposure_gain(left_lin)
         left_rgb, right_rgb = linear_to_srgb8(left_lin * gain), linear_to_srgb8(right_lin * gain)
 
@@ -118,6 +128,29 @@ class StereoRenderer:
             timings["heuristic_depth"] = time.perf_counter() - start
             return depth, None, None
         return np.zeros((c.height, c.width), np.float32), None, None
+
+    @property
+    def guided(self) -> bool:
+        """Whether the RGB views are rendered with denoiser guides (`MitsubaScene.render(aovs=...)`)."""
+        return self.config.denoise and self.config.denoise_guides != "none"
+
+    def finish_rgb(self, raw: np.ndarray) -> np.ndarray:
+        """(H, W, 3) linear RGB from `MitsubaScene.render(..., aovs=self.guided)`'s (H, W, 3 or 9)
+        output: denoised (with its albedo and normal guides when it has them) when the config
+        denoises, else as is."""
+        if self.denoiser is None:
+            return raw[..., :3]
+        if raw.shape[2] == 9:
+            return self.denoiser(raw[..., :3], raw[..., 3:6], raw[..., 6:9])
+        return self.denoiser(raw)
+
+    def rgb_view(self, T_world_camera: np.ndarray, seed: int,
+                 window: tuple[int, int, int, int] | None = None) -> np.ndarray:
+        """(H, W, 3) linear RGB of the loaded scene as the env sees it (config spp, denoised when
+        the config says so); `window` as in `MitsubaScene.render`. Call `scene.set_lighting("rgb")`
+        first."""
+        c = self.config
+        return self.finish_rgb(self.scene.render(T_world_camera, c.spp, seed, window, aovs=self.guided))
 
     def render_sensor_only(self, spec: SceneSpec) -> tuple[np.ndarray, ViewTruth]:
         """Sensor depth and the left view's ground truth, without the RGB pair (sensor studies)."""

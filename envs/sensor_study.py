@@ -1,6 +1,6 @@
 """How the active-stereo sensor fails on glass, against an opaque twin and the table.
 
-    python -m envs.sensor_study --scenes 20 --out out/sensor_study
+    python -m envs.sensor_study --scenes 20 --out out/sensor_study [--ir-spp 8]
 
 Each random (physics-settled) scene is sensed twice: with glass objects and with the same
 objects as grey diffuse solids (the opaque twin, as in the TOD dataset). On the pixels the
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ from tqdm import tqdm
 from envs.camera import Intrinsics
 from envs.mitsuba_scene import RenderConfig
 from envs.physics import PhysicsWorld
+from envs.render_settings import render_settings
 from envs.renderer import StereoRenderer
 from envs.scene_sampler import SceneSampling, compose_scene, sample_assets
 from envs.sensors.active_stereo import disparity_range
@@ -45,12 +47,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=100)
     parser.add_argument("--width", type=int, default=640)
     parser.add_argument("--height", type=int, default=480)
+    parser.add_argument("--ir-spp", type=int, default=RenderConfig.ir_spp)
     parser.add_argument("--out", type=Path, default=Path("out/sensor_study"))
     args = parser.parse_args(argv)
 
-    config = RenderConfig(width=args.width, height=args.height)
+    config = RenderConfig(width=args.width, height=args.height, ir_spp=args.ir_spp)
     glass = StereoRenderer(config)
-    opaque = StereoRenderer(RenderConfig(width=args.width, height=args.height, opaque=True))
+    opaque = StereoRenderer(replace(config, opaque=True))
     intrinsics = Intrinsics(args.width, args.height, 600.0 * args.width / 640)
     first_column = disparity_range(glass.stereo, args.width)
     keys = ("glass", "opaque_twin", "table_glass_scene", "table_opaque_scene")
@@ -74,6 +77,7 @@ def main(argv: list[str] | None = None) -> None:
                     counts[key][name] += value
     world.close()
     result = {"scenes": args.scenes, "image": [args.width, args.height], "backend": glass.backend,
+              "render_settings": render_settings(config),
               "matcher_first_column": first_column, "stats": summarize(counts)}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "sensor_study.json").write_text(json.dumps(result, indent=1))

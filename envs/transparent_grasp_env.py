@@ -70,7 +70,8 @@ class TransparentGraspEnv(gym.Env):
     `image_size` ([W, H]), `fx` (focal length px, default 600 at 640 px wide), `spp`,
     `depth_sensor` ("active_stereo", "heuristic", "none"), `ground_truth_maps` (bool: put depth and
     NOCS maps in `info`), `render_backend` ("auto", "cuda", "llvm", "scalar"), `baseline` (m),
-    `max_objects` (K_max), `mask_noise_px`, `render_mode` ("rgb_array": the left image).
+    `max_objects` (K_max), `mask_noise_px`, `render_mode` ("rgb_array": the left image), `denoise`
+    (bool, default True: the RGB views are denoised with Intel Open Image Denoise; IR stays raw).
     Every argument is checked when the env is built; a bad one is a ValueError naming it and its
     allowed range (`envs/env_arguments.py`: image sides 16–8192 px, baseline 0.005–0.5 m,
     1 <= num_objects <= max_objects <= 255, integer spp >= 1, fx > 0, 0 <= mask_noise_px <= 64).
@@ -95,7 +96,7 @@ class TransparentGraspEnv(gym.Env):
                  image_size=(640, 480), fx: float | None = None, spp: int = RenderConfig.spp,
                  depth_sensor: str = "active_stereo", ground_truth_maps: bool = False,
                  render_backend: str = "auto", baseline: float = 0.12, max_objects: int = 6,
-                 mask_noise_px: int = 0, render_mode: str | None = None):
+                 mask_noise_px: int = 0, render_mode: str | None = None, denoise: bool = True):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"unsupported render_mode {render_mode!r}; only 'rgb_array'")
         if render_backend not in RENDER_BACKENDS:
@@ -111,7 +112,8 @@ class TransparentGraspEnv(gym.Env):
         self.ground_truth_maps = flag("ground_truth_maps", ground_truth_maps)
         self.mask_noise_px = args.mask_noise_px
         self.max_objects = max_objects
-        self.renderer = StereoRenderer(RenderConfig(width=width, height=height, spp=int(spp), max_objects=max_objects),
+        self.renderer = StereoRenderer(RenderConfig(width=width, height=height, spp=int(spp), max_objects=max_objects,
+                                                    denoise=denoise),
                                        sensor=check_sensor(depth_sensor),
                                        backend=None if render_backend == "auto" else render_backend)
         self.world = PhysicsWorld()

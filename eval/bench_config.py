@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from assets import CATEGORIES
-from envs.env_arguments import check_env_arguments, integer, real
+from envs.env_arguments import check_env_arguments, flag, integer, real
 from envs.mitsuba_scene import RenderConfig
 from envs.sensors import check_sensor
 
@@ -33,6 +33,8 @@ class BenchmarkConfig:
     num_objects: tuple[int, int] = (1, 4)
     image_size: tuple[int, int] = (640, 480)
     spp: int = RenderConfig.spp
+    denoise: bool = RenderConfig.denoise
+    """Denoise the RGB views with Intel Open Image Denoise (the env's `denoise`)."""
     depth_sensor: str = "active_stereo"
     min_visible_pixels: int = 100
     """Objects with fewer first-hit pixels in either view are left out of the evaluation."""
@@ -53,6 +55,7 @@ class BenchmarkConfig:
             raise ValueError(f"estimators named more than once: {', '.join(repeated)}")
         check_env_arguments(self.categories, self.split, self.num_objects, self.image_size, None, 0.12, 6, 0)
         integer("spp", self.spp, 1)
+        flag("denoise", self.denoise)
         check_sensor(self.depth_sensor)
         integer("scenes", self.scenes, 1)
         if self.objects is not None:
@@ -67,7 +70,7 @@ class BenchmarkConfig:
     def env_kwargs(self, ground_truth_maps: bool) -> dict:
         return {"categories": list(self.categories), "split": self.split, "num_objects": list(self.num_objects),
                 "image_size": list(self.image_size), "spp": self.spp, "depth_sensor": self.depth_sensor,
-                "ground_truth_maps": ground_truth_maps}
+                "ground_truth_maps": ground_truth_maps, "denoise": self.denoise}
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)

@@ -32,6 +32,7 @@ from eval.bench_scene import make_estimators
 from eval.bench_store import RecordStore
 from eval.bench_workers import run_local, run_ray
 from eval.records import read_records
+from eval.render_check import render_setting_warnings, run_render_settings
 from eval.reports import grasp_bar_chart, qualitative_sheet
 from eval.score import PROTOCOLS, SPLITS, score, write_outputs
 from eval.tables import report
@@ -60,8 +61,10 @@ def parse_kwargs(items: list[str]) -> dict:
 
 def check_estimators(config: BenchmarkConfig) -> None:
     """Fail fast, before any rendering, on an unknown estimator, bad arguments, a missing or
-    corrupt checkpoint, or two estimators with one name."""
-    make_estimators(config)
+    corrupt checkpoint, or two estimators with one name; warn (stderr, one line per estimator)
+    when a checkpoint was trained on other render settings than the run's."""
+    for line in render_setting_warnings(make_estimators(config), run_render_settings(config)):
+        print(line, file=sys.stderr)
 
 
 def run(config: BenchmarkConfig, out: Path, workers: int = 1, ray_address: str | None = None,

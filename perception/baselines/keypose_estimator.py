@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from assets import CATEGORIES
+from envs.render_settings import checkpoint_render_settings
 from perception.api import Observation, PoseEstimate, PoseEstimator
 from perception.training.checkpoint import CHECKPOINT_ROOT, CheckpointError, load_checkpoint
 from perception.training.device import resolve_device
@@ -58,6 +59,7 @@ class KeyPoseEstimator(PoseEstimator):
         self.mean_extents = self.model.mean_extents.cpu().numpy().astype(np.float64)
         self.counts = keypoint_counts()
         self.margin, self.source_crop_size = float(margin), int(source_crop_size)
+        self.trained_render_settings = checkpoint_render_settings(checkpoint)
         self.last_failures: dict[int, str] = {}
 
     def estimate(self, obs: Observation) -> list[PoseEstimate]:

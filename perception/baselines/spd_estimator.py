@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 from assets import CATEGORIES
+from envs.render_settings import checkpoint_render_settings
 from perception.api import Observation, PoseEstimate, PoseEstimator
 from perception.training.checkpoint import CHECKPOINT_ROOT, load_checkpoint
 from perception.training.device import resolve_device
@@ -72,6 +73,8 @@ class SPDEstimator(PoseEstimator):
         self.model, self.config = load_checkpoint(checkpoint, SPDConfig, lambda c: SPDNet(c.model), MAKE_SPD,
                                                   self.device)
         self.completer = DepthCompleter(dfnet_checkpoint, device) if depth_source == "completed" else None
+        networks = (checkpoint, dfnet_checkpoint) if self.completer else (checkpoint,)
+        self.trained_render_settings = checkpoint_render_settings(*networks)
         self.last_failures: dict[int, str] = {}
 
     def depth_map(self, obs: Observation, ground_truth: Any = None) -> np.ndarray:

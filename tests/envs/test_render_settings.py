@@ -1,0 +1,42 @@
+"""Render-settings records beside checkpoints (envs.render_settings)."""
+import json
+from pathlib import Path
+
+import pytest
+
+from envs.mitsuba_scene import RenderConfig
+from envs.render_settings import (BEFORE_ISSUE_14, KEYS, describe, differences, read_render_settings,
+                                  render_settings, write_render_settings)
+
+CHECKPOINTS = sorted((Path(__file__).resolve().parents[2] / "assets" / "checkpoints").iterdir())
+
+
+def test_settings_of_a_config_name_every_key():
+    s = render_settings(RenderConfig(width=320, height=240, spp=8, denoise=False, sampler="multijitter"))
+    assert tuple(s) == KEYS
+    assert s["image_size"] == [320, 240] and s["spp"] == 8 and s["denoise"] is False and s["sampler"] == "multijitter"
+    json.dumps(s)
+
+
+def test_round_trip_and_differences(tmp_path):
+    s = render_settings(RenderConfig())
+    write_render_settings(tmp_path, s, note="test")
+    assert read_render_settings(tmp_path) == s
+    assert read_render_settings(tmp_path / "nothing_here") is None
+    changed = dict(s, spp=s["spp"] + 1, image_size=tuple(s["image_size"]))
+    assert differences(s, changed) == {"spp": (s["spp"], s["spp"] + 1)}  # a tuple size equals a list
+    assert "spp=" in describe(changed)
+    with pytest.raises(ValueError, match="unknown render settings"):
+        write_render_settings(tmp_path, {"gamma": 2.2})
+    (tmp_path / "render_settings.json").write_text("{not json")
+    with pytest.raises(ValueError, match="not a render-settings record"):
+        read_render_settings(tmp_path)
+
+
+@pytest.mark.parametrize("checkpoint", CHECKPOINTS, ids=lambda p: p.name)
+def test_every_shipped_checkpoint_records_the_rendering_of_its_training_data(checkpoint):
+    recorded = read_render_settings(checkpoint)
+    assert recorded == BEFORE_ISSUE_14
+    generator = json.loads((checkpoint / "train.json").read_text())["data"]["generator"]
+    assert recorded["spp"] == generator["spp"] and recorded["image_size"] == [generator["width"], generator["height"]]
+    assert differences(recorded, render_settings(RenderConfig()))  # they predate today's defaults

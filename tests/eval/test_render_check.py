@@ -1,0 +1,44 @@
+"""The benchmark warns when a checkpoint was trained on other render settings than the run's."""
+import shutil
+
+from envs.render_settings import BEFORE_ISSUE_14, write_render_settings
+from eval.bench_config import BenchmarkConfig
+from eval.benchmark import check_estimators
+from eval.render_check import render_setting_warnings, run_render_settings, trained_render_settings
+from perception import make_estimator
+from perception.baselines.keypose_estimator import KEYPOSE_CHECKPOINT
+
+
+def test_run_settings_follow_the_benchmark_config():
+    s = run_render_settings(BenchmarkConfig(spp=16, denoise=False, image_size=(320, 240)))
+    assert s["spp"] == 16 and s["denoise"] is False and s["image_size"] == [320, 240]
+
+
+def test_keypose_on_the_old_rendering_warns_once_naming_both_settings(capsys):
+    check_estimators(BenchmarkConfig(estimators=("keypose", "oracle"), spp=8, denoise=True))
+    lines = [l for l in capsys.readouterr().err.splitlines() if l.startswith("warning")]
+    assert len(lines) == 1 and "'keypose'" in lines[0]
+    assert "spp=16" in lines[0] and "denoise=False" in lines[0] and "spp=8" in lines[0] and "denoise=True" in lines[0]
+
+
+def test_matching_settings_give_no_warning_and_a_missing_record_does(tmp_path):
+    copy = tmp_path / "keypose"
+    shutil.copytree(KEYPOSE_CHECKPOINT, copy)
+    config = BenchmarkConfig(estimators=("keypose",), spp=8, denoise=True)
+    current = run_render_settings(config)
+    write_render_settings(copy, current)
+    estimator = make_estimator("keypose", checkpoint=str(copy))
+    assert trained_render_settings(estimator) == {str(copy): current}
+    assert render_setting_warnings({"keypose": estimator}, current) == []
+    assert render_setting_warnings({"keypose": estimator}, dict(current, ir_spp=current["ir_spp"] + 1))
+    (copy / "render_settings.json").unlink()
+    estimator = make_estimator("keypose", checkpoint=str(copy))
+    (line,) = render_setting_warnings({"keypose": estimator}, current)
+    assert "records no render settings" in line
+
+
+def test_stereopose_is_read_from_its_checkpoint_directory():
+    estimator = make_estimator("stereopose")
+    (settings,) = trained_render_settings(estimator).values()
+    assert settings == BEFORE_ISSUE_14
+    assert trained_render_settings(make_estimator("oracle")) == {}
