@@ -54,6 +54,8 @@ class RunPlan:
     bench_warmup: int = 3
     torch_threads: int | None = None
     """torch CPU threads of the stages (None: torch's default)."""
+    val_passes: int = 4
+    """Validation passes over the training run (on the test shards, 4 batches each)."""
     step_safety: float = 0.85
     """Planned steps = safety x training seconds / benchmarked step time."""
     train_margin_s: float = 20.0
@@ -104,7 +106,7 @@ TOY_MODEL = ("model.crop_size=32", "model.backbone_width=8", "model.backbone_str
              "model.decoder_channels=[16,16]", "model.feature_stride=4", "model.feature_channels=16",
              "model.attention_channels=8", "model.n_prior_points=64", "model.n_sample_points=64",
              "model.local_dim=16", "model.global_dim=32", "model.head_hidden=[32,32]",
-             "train.batch_size=4", "train.log_every=1", "train.checkpoint_every=2")
+             "train.batch_size=4", "train.log_every=1", "train.checkpoint_every=100")
 """A seconds-fast network on 32 px crops (the training tests' tiny config)."""
 
 
@@ -114,6 +116,6 @@ def toy_plan(out: str, work: str) -> RunPlan:
                    loader_workers=0, categories=("bottle",), image_size=(160, 120), fx=150.0, datagen_spp=2,
                    crop_size=32, min_pixels=40, num_objects=(2, 3), scenes_per_shard=2, instances=1, test_scenes=2,
                    train_scenes=3, configs=("cpu",), overrides=TOY_MODEL, max_steps=3, train_margin_s=5.0,
-                   bench_repeats=2, bench_warmup=1, torch_threads=1,
+                   bench_repeats=2, bench_warmup=1, torch_threads=1, val_passes=1,
                    render_observations=1, render_spp=2, eval_splits=("bottle",), eval_objects=1, eval_workers=1,
                    eval_spp=2, eval_min_pixels=30, nocs_samples=8)

@@ -34,7 +34,7 @@ def _sigterm_as_interrupt(*_) -> None:
 def pick_config(plan: RunPlan, device: torch.device):
     """(config, step benchmark, notes): the first preset of `plan.configs` whose training step at its
     own batch size fits the device's memory, with the plan's overrides and loader workers."""
-    from perception.stereopose.benchmark import time_train_step
+    from perception.stereopose.speed import time_train_step
     from perception.stereopose.config import apply_overrides, get_config
 
     notes = []
@@ -63,7 +63,7 @@ def train_until_deadline(plan: RunPlan, deadline: float) -> dict:
     config, bench, notes = pick_config(plan, device)
     seconds = deadline - time.time() - plan.train_margin_s
     steps = planned_steps(seconds, bench["step_s_mean"], plan.step_safety, plan.max_steps)
-    val_every = max(1, steps // 4)
+    val_every = max(1, steps // plan.val_passes)
     config = apply_overrides(config, [f"train.val_every={val_every}", "train.val_batches=4"])
     figures = {"config": config.name, "config_notes": notes, "step_benchmark": bench, "planned_steps": steps,
                "train_seconds_budget": seconds}
@@ -129,7 +129,7 @@ def fp32_copy(checkpoint: Path, target: Path) -> Path:
 @torch.no_grad()
 def forward_ms_per_object(model, batch_sizes: tuple[int, ...], device: torch.device, repeats: int = 10) -> dict:
     """Network forward milliseconds per object at each batch size (random inputs, eval mode, synced)."""
-    from perception.stereopose.benchmark import random_batch
+    from perception.stereopose.speed import random_batch
 
     out = {}
     for b in batch_sizes:
