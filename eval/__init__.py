@@ -12,5 +12,5 @@ Modules (each usable on its own; nothing is re-exported here):
 - `eval.stats`: Wilson interval, McNemar exact test, paired bootstrap
 - `eval.depth_metrics`: RMSE, MAE, REL, δ<1.05/1.10/1.25 on object pixels (the paper's Table II)
 - `eval.plots`, `eval.tables`: NOCS-style AP curves (PNG) and text / markdown tables
-- `eval.sample_records` (synthetic records for trying the scorer), `eval.bench_score` (scoring speed)
+- `eval.sample_records` (synthetic records for trying the scorer), `eval.speed_score` (scoring speed)
 """

@@ -1,4 +1,4 @@
-"""Scoring speed: `python -m eval.bench_score --records 100000 [--workers 2] [--json OUT.json]`.
+"""Scoring speed: `python -m eval.speed_score --records 100000 [--workers 2] [--json OUT.json]`.
 
 Synthesises about that many records (eval.sample_records, seeded), writes them to a temporary
 JSON Lines file, and times `python -m eval.score`'s work on it: reading and validating the
@@ -26,11 +26,11 @@ from eval.score import default_workers, score
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m eval.bench_score", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m eval.speed_score", description=__doc__.split("\n\n")[0])
     p.add_argument("--records", type=int, default=100_000, help="about how many records to synthesise")
     p.add_argument("--workers", type=int, default=None, help="processes for oIoU (default: the CPUs available)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--json", default="out/bench_score.json", help="where to write the figures")
+    p.add_argument("--json", default="out/speed_score.json", help="where to write the figures")
     args = p.parse_args(argv)
     workers = args.workers or default_workers()
 

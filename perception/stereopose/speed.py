@@ -1,6 +1,6 @@
 """Speed benchmark: parameters and forward+backward time per batch of a config on random inputs.
 
-    python -m perception.stereopose.benchmark --config cpu --batch-size 16 --threads 2 [--json OUT]
+    python -m perception.stereopose.speed --config cpu --batch-size 16 --threads 2 [--json OUT]
 
 Random crops, random in-crop pixels and random targets exercise exactly the training step
 (model, losses, backward, Adam update); data loading is not included.

@@ -1,6 +1,6 @@
 """Speed of StereoPose per object: network (crops + batched forward) vs pose solve.
 
-    python -m perception.stereopose.solver_benchmark [--checkpoint DIR] [--config cpu] [--scenes 3]
+    python -m perception.stereopose.speed_solver [--checkpoint DIR] [--config cpu] [--scenes 3]
         [--repeats 5] [--threads 2] [--json OUT.json]
 
 Network: the estimator on env observations (640x480, all categories) — with no --checkpoint a
