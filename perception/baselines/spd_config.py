@@ -6,57 +6,30 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from perception.stereopose.parts_config import PriorHeadConfig, PriorLossConfig, PSPBackboneConfig
 from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, preset
 
 
 @dataclass
-class SPDModelConfig:
+class SPDModelConfig(PSPBackboneConfig, PriorHeadConfig):
     """Network shape (REFERENCE "SPD")."""
 
     crop_size: int = 128
     """Side S of the RGB crop fed to the backbone (SPD: 192; our crop shards store 128)."""
-    backbone_width: int = 64
-    """ResNet-18 width (stages w, 2w, 4w, 8w)."""
-    backbone_stride: int = 8
-    """ResNet output stride (8, 16, 32); dilated below 32 (PSPNet)."""
-    psp_channels: int = 1024
-    """Channels after the PSP bottleneck."""
-    decoder_channels: tuple[int, ...] = (256, 64)
-    """Decoder stages (x2 upsampling while the stride is above `feature_stride`)."""
-    feature_stride: int = 4
-    """Stride of the per-pixel colour features."""
-    feature_channels: int = 32
-    """Per-pixel colour feature channels (SPD: 32)."""
     n_points: int = 1024
     """n: object points sampled from the depth inside the mask."""
-    n_prior_points: int = 1024
-    """N: points of the category prior (farthest-point subsample of the 1024-point mean shape)."""
-    local_dim: int = 64
-    """Point and colour local widths (SPD 64 each, 128 together)."""
-    global_dim: int = 1024
-    """Instance and prior global feature widths (SPD 1024)."""
-    head_hidden: tuple[int, int] = (512, 256)
-    """Hidden widths of the assignment and deformation heads (SPD 512, 256)."""
-    deform_init_std: float = 1e-4
-    """Std of the normal init of the last deformation layer (SPD: near zero)."""
     point_unit: float = 0.1
     """Points enter the network as (p - median(p)) / point_unit (metres)."""
 
 
 @dataclass
-class SPDLossConfig:
+class SPDLossConfig(PriorLossConfig):
     """Loss weights (REFERENCE "SPD")."""
 
     w_corr: float = 1.0
     """Correspondence smooth-L1 between predicted and true NOCS of the points."""
     corr_beta: float = 0.1
     """Smooth-L1 threshold (NOCS units)."""
-    w_entropy: float = 1e-4
-    """Entropy of the soft assignment."""
-    w_chamfer: float = 5.0
-    """Chamfer (squared distances) between the reconstruction P + D and the model points."""
-    w_deform: float = 0.01
-    """Mean deformation norm."""
 
 
 @dataclass

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import partial
 
+from perception.stereopose.parts_config import PriorHeadConfig, PriorLossConfig, PSPBackboneConfig
 from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, apply_overrides, preset
 
 __all__ = ["ModelConfig", "LossConfig", "DataConfig", "StereoPoseTrainConfig", "StereoPoseConfig", "PRESETS",
@@ -19,26 +20,13 @@ __all__ = ["ModelConfig", "LossConfig", "DataConfig", "StereoPoseTrainConfig", "
 
 
 @dataclass
-class ModelConfig:
+class ModelConfig(PSPBackboneConfig, PriorHeadConfig):
     """Network shape (backbone, parallax attention, prior-deformation head)."""
 
     crop_size: int = 224
     """Side S of the square input crops in pixels (the paper resizes crops to 224)."""
-    backbone_width: int = 64
-    """Channels of the ResNet-18 stem and first stage; stages use w, 2w, 4w, 8w (paper 64)."""
-    backbone_stride: int = 8
-    """Output stride of the ResNet (8, 16 or 32); below 32 the last stages are dilated (PSPNet)."""
     psp_bins: tuple[int, ...] = (1, 2, 3, 6)
     """Pyramid pooling grid sizes of the PSP module."""
-    psp_channels: int = 1024
-    """Channels after the PSP bottleneck (SPD's PSPNet: 1024)."""
-    decoder_channels: tuple[int, ...] = (256, 64)
-    """Channels of the decoder stages; each is [x2 upsampling while the stride is above
-    `feature_stride`], 3x3 conv, BN, ReLU. Needs >= log2(backbone_stride / feature_stride) stages."""
-    feature_stride: int = 4
-    """Stride of the per-pixel feature map (1/4 or 1/8 of the crop)."""
-    feature_channels: int = 32
-    """Channels C of the per-pixel features (SPD's PSPNet head: 32)."""
     parallax_attention: bool = True
     """Ablation B when False: no cross-view fusion; each view keeps its own features."""
     attention_channels: int = 32
@@ -49,40 +37,24 @@ class ModelConfig:
     """'soft' (iPASSR: tanh(5 * received mass)) or 'hard' (PASSRnet: received mass > threshold)."""
     valid_threshold: float = 0.1
     """Threshold on the received attention mass for the 'hard' valid mask."""
-    n_prior_points: int = 1024
-    """N: points of the category prior P (subsampled from 1024 by farthest-point sampling)."""
     n_sample_points: int = 1024
     """M: mask pixels sampled per view; NOCS is predicted for these."""
-    local_dim: int = 64
-    """Width of each instance local branch (pixel feature, positional); concatenated 2x (SPD 64)."""
-    global_dim: int = 1024
-    """Width of the instance and prior global features (SPD 1024)."""
-    head_hidden: tuple[int, int] = (512, 256)
-    """Hidden widths of the assignment and deformation heads (SPD 512, 256)."""
     pos_frequencies: int = 4
     """Fourier frequencies of the positional encoding of normalised crop coordinates."""
     back_view: bool = True
     """Ablation A when False: only front-view NOCS is predicted and supervised."""
-    deform_init_std: float = 1e-4
-    """Std of the normal init of the last deformation layer (SPD: near zero)."""
 
 
 @dataclass
-class LossConfig:
-    """Loss weights (paper: 0.01 / 5.0 / 1.0 / 1e-4 / 0.01) and loss parameters."""
+class LossConfig(PriorLossConfig):
+    """Loss weights (paper: epipolar 0.01, chamfer 5.0, NOCS 1.0, entropy 1e-4, deform 0.01) and parameters."""
 
     epipolar: bool = True
     """Ablation C when False: no epipolar term."""
     w_epipolar: float = 0.01
     """lambda_1, epipolar residual (pixels)."""
-    w_chamfer: float = 5.0
-    """lambda_2, chamfer distance (squared, mean per direction, as SPD's code)."""
     w_nocs: float = 1.0
     """lambda_3, NOCS L1 (front and back maps)."""
-    w_entropy: float = 1e-4
-    """lambda_4, entropy of the soft assignments."""
-    w_deform: float = 0.01
-    """lambda_5, mean deformation norm."""
     epipolar_temperature: float = 1e-3
     """tau of the soft NOCS correspondence softmax(-||m_l - m_r||^2 / tau) (NOCS units^2)."""
     nocs_smooth_l1_beta: float = 0.0
