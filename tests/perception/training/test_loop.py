@@ -1,0 +1,78 @@
+"""The one training loop: a run killed between checkpoints resumes to the same weights as one
+that never stopped, and model-specific hooks reach the log."""
+import json
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+
+import pytest
+import torch
+from torch import nn
+
+from perception.training.checkpoint import CheckpointError, load_resume_state
+from perception.training.config import RunConfig, TrainConfig
+from perception.training.loop import ModelTraining, TrainRun, run_training
+
+BATCH, PER_EPOCH = 4, 8          # two batches an epoch
+
+
+@dataclass
+class LineConfig(RunConfig, train=partial(TrainConfig, batch_size=BATCH, lr=0.05, log_every=1,
+                                          checkpoint_every=2, val_every=2)):
+    """A straight-line fit: no `model`, `loss` or `data` sections; `train` is the schedule."""
+
+
+class Crash(Exception):
+    """Stands for a kill -9: nothing runs after it (not a KeyboardInterrupt, which checkpoints)."""
+
+
+def line_batches(start_epoch: int, crash_at: int | None = None):
+    """Epoch e's two batches are a function of e alone (y = 3x - 1 plus seeded noise)."""
+    produced, epoch = 0, start_epoch
+    while True:
+        g = torch.Generator().manual_seed(epoch)
+        for _ in range(PER_EPOCH // BATCH):
+            if crash_at is not None and produced == crash_at:
+                raise Crash
+            x = torch.randn(BATCH, 1, generator=g)
+            yield {"x": x, "y": 3 * x - 1 + 0.1 * torch.randn(BATCH, 1, generator=g)}
+            produced += 1
+        epoch += 1
+
+
+def build(run: TrainRun, crash_at: int | None = None) -> ModelTraining:
+    return ModelTraining(title="line", model=nn.Linear(1, 1),
+                         loss=lambda m, b: {"total": ((m(b["x"]) - b["y"]) ** 2).mean()},
+                         batches=lambda e: line_batches(e, crash_at), samples_per_epoch=PER_EPOCH,
+                         curve_terms=("total",), validate=lambda m: {"weight": float(m.weight)},
+                         before_step=lambda step, total: {"progress": step / total})
+
+
+def run(out: Path, steps: int, resume: bool = False, config: RunConfig | None = None) -> TrainRun:
+    return TrainRun(config=config or LineConfig(name="line"), data=out, out=out, steps=steps, seed=1, resume=resume,
+                    progress=False, command=f"test {steps}")
+
+
+def test_a_run_killed_between_checkpoints_resumes_to_the_uninterrupted_weights(tmp_path):
+    whole = run_training(run(tmp_path / "whole", 8), build)
+    killed = tmp_path / "killed"
+    with pytest.raises(Crash):
+        run_training(run(killed, 8), partial(build, crash_at=5))   # dies during step 6
+    assert load_resume_state(killed)["step"] == 4                    # the last checkpoint: one interval lost
+    resumed = run_training(run(killed, 8, resume=True), build)
+    assert resumed["steps"] == 8 and resumed["finished"] and resumed["stop_reason"] == "steps"
+    a = torch.load(tmp_path / "whole" / "model.pt", weights_only=True)
+    b = torch.load(killed / "model.pt", weights_only=True)
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert resumed["final_val"] == whole["final_val"]
+    lines = [json.loads(line) for line in (killed / "loss_log.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in lines if r["kind"] == "train"] == list(range(1, 9))   # steps 5, 6 not twice
+    assert [r["progress"] for r in lines if r["kind"] == "train"][:2] == [0.0, 1 / 8]  # before_step's figures
+    assert resumed["commands"] == ["test 8", "test 8"]
+
+
+def test_resume_refuses_another_config(tmp_path):
+    run_training(run(tmp_path, 2), build)
+    other = LineConfig(name="line", train=TrainConfig(batch_size=BATCH, lr=0.5, log_every=1, checkpoint_every=2))
+    with pytest.raises(CheckpointError, match="differs"):
+        run_training(run(tmp_path, 4, resume=True, config=other), build)
