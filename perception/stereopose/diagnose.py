@@ -4,8 +4,10 @@
         --objects 60 30 [--seed 0] [--out results/stereopose_diagnose/diagnose.json] [--threads 1]
 
 Per category, env scenes of that category alone (seed stream --seed, rendered once and cached
-under $TGRASP_CACHE_DIR/stereopose_scenes/) are taken in order until --objects objects (one count,
-or one per category) with >= --min-pixels first-hit pixels in both views are measured. Printed
+under $TGRASP_CACHE_DIR/stereopose_scenes/; rendered as the checkpoint's render_settings.json
+records unless --render-as env, --spp and --render FIELD=VALUE override) are taken in order
+until --objects objects (one count, or one per category) with >= --min-pixels first-hit pixels
+in both views are measured. Printed
 and written to JSON (with every per-object record and the render settings):
 
 - per-channel NOCS MAE (x, y, z) of the front and back maps, both views, at the sampled pixels;
@@ -152,6 +154,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--spp", type=int, default=None)
     parser.add_argument("--render", action="append", default=[], metavar="FIELD=VALUE",
                         help="RenderConfig override (JSON value), e.g. denoise=false")
+    parser.add_argument("--render-as", default="trained", choices=("trained", "env"),
+                        help="'trained': render as the checkpoint's render_settings.json records (default); "
+                             "'env': the env's current defaults")
     parser.add_argument("--min-pixels", type=int, default=100)
     parser.add_argument("--max-scenes", type=int, default=2000, help="give up on a category after this many scenes")
     parser.add_argument("--solver", action="append", default=[], metavar="FIELD=VALUE",
@@ -167,18 +172,20 @@ def main(argv: list[str] | None = None) -> dict:
     import torch
 
     from perception.stereopose.estimator import StereoPoseEstimator
-    from perception.stereopose.scene_cache import parse_render_overrides
+    from perception.stereopose.scene_cache import render_choice
     from perception.stereopose.validate import parse_overrides
 
-    render = parse_render_overrides(args.render)
 
     torch.set_num_threads(args.threads)
     drjit.set_thread_count(args.threads)
     estimator = StereoPoseEstimator(args.checkpoint, device=args.device, solver=parse_overrides(args.solver))
+    args.spp, render = render_choice(estimator.checkpoint, args.spp, args.render,
+                                     args.render_as == "trained")
     start = time.perf_counter()
     result: dict = {"command": "python -m perception.stereopose.diagnose " + " ".join(argv or _argv()),
                     "checkpoint": str(estimator.checkpoint), "split": args.split, "seed": args.seed,
                     "solver": {k: v for k, v in vars(estimator.solver_config).items()}, "categories": {}}
+    lines: list[str] = []
     for category, n in zip(args.categories, counts):
         records, settings = diagnose_category(estimator, category, n, args.split, args.seed, args.image_size,
                                               args.spp, args.min_pixels, args.max_scenes, render)
@@ -186,11 +193,15 @@ def main(argv: list[str] | None = None) -> dict:
         summary = summarize_category(measured, estimator.solver_config.max_rescale)
         summary["skipped"] = len(records) - len(measured)
         result["categories"][category] = {"summary": summary, "render": settings, "records": records}
+        lines += report_lines(category, summary)
         print("\n".join(report_lines(category, summary)), flush=True)
     result["wall_s"] = time.perf_counter() - start
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=1, default=_plain) + "\n")
-    print(f"wrote {args.out} ({result['wall_s']:.0f} s)")
+    render = json.dumps(next(iter(result["categories"].values()))["render"]["render_config"])
+    args.out.with_suffix(".md").write_text(f"# StereoPose diagnosis\n\n`{result['command']}`\n\nRender settings: "
+                                           f"`{render}`\n\n```\n" + "\n".join(lines) + "\n```\n")
+    print(f"wrote {args.out} and {args.out.with_suffix('.md')} ({result['wall_s']:.0f} s)")
     return result
 
 

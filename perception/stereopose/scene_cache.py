@@ -6,9 +6,10 @@
 
 Scene `index` is the env reset with seed `scene_seed(source.seed, index)` (a 32-bit value of
 SeedSequence([seed, index]), as eval.bench_config does for the benchmark). The key hashes the
-source and the env renderer's RenderConfig, so renders made under other render settings (e.g.
-denoising on or off) are never mixed. Each scene file holds the observation arrays, the per-object
-truth of `info["objects"]` and, when the source asks for them, `info["maps"]`.
+source and the effective RenderConfig of the env's renderer, so renders made under other render
+settings (e.g. denoising on or off) are never mixed. Each scene file holds the observation
+arrays, the per-object truth of `info["objects"]` and, when the source asks for them, `info["maps"]`.
+`render_choice` gives the settings a checkpoint was trained on (its render_settings.json).
 """
 from __future__ import annotations
 
@@ -82,6 +83,24 @@ def parse_render_overrides(items: list[str]) -> tuple[tuple[str, object], ...]:
     return tuple(sorted(out.items()))
 
 
+TRAINED_KEYS = ("ir_spp", "denoise", "denoise_guides", "sampler", "max_depth", "sample_dark_lights")
+"""Keys of a checkpoint's render record (envs.render_settings) that become RenderConfig overrides."""
+
+
+def render_choice(checkpoint: str | Path, spp: int | None, items: list[str], as_trained: bool) -> tuple[int | None,
+                                                                                                     tuple]:
+    """(spp, RenderConfig overrides) of a run: the checkpoint's recorded render settings when
+    `as_trained` and it has a record (explicit `spp` / `items` win), else the explicit ones alone."""
+    from envs.render_settings import read_render_settings
+
+    explicit = dict(parse_render_overrides(items))
+    record = read_render_settings(checkpoint) if as_trained else None
+    if not record:
+        return spp, tuple(sorted(explicit.items()))
+    trained = {k: record[k] for k in TRAINED_KEYS if k in record}
+    return (spp if spp is not None else record.get("spp")), tuple(sorted({**trained, **explicit}.items()))
+
+
 def override_render_config(env, overrides: dict) -> None:
     """Give `env` a renderer whose RenderConfig is the env's with `overrides` (same sensor and backend)."""
     from envs.renderer import StereoRenderer
@@ -105,8 +124,9 @@ class SceneCache:
         self.env = TransparentGraspEnv(**source.env_kwargs())
         if source.render:
             override_render_config(self.env, dict(source.render))
-        self.settings = {"source": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(source).items()},
-                         **render_settings(self.env)}
+        # keyed by the effective RenderConfig, not by how it was asked for (overrides or defaults)
+        self.settings = {"source": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(source).items()
+                                    if k != "render"}, **render_settings(self.env)}
         key = hashlib.sha256(json.dumps(self.settings, sort_keys=True).encode()).hexdigest()[:16]
         self.dir = (Path(root) if root is not None else cache_dir("stereopose_scenes")) / key
         self.dir.mkdir(parents=True, exist_ok=True)

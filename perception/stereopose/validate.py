@@ -7,8 +7,10 @@
 Validation scenes are env scenes of *train-split instances* (never test) from the seed stream
 `scene_cache.VALIDATION_SEED`, not the training crops' stream; one env per category, scenes in
 order until --objects objects with >= --min-pixels first-hit pixels in both views. Renders are
-cached (scene_cache), the network runs once per scene, and every grid point (the Cartesian
-product of the --grid values, the current defaults included) re-solves every object.
+cached (scene_cache) and made as the checkpoint was trained (its render_settings.json; --render-as
+env for the env's defaults; --spp / --render override), the network runs once per scene, and
+every grid point (the Cartesian product of the --grid values, the current defaults included)
+re-solves every object.
 
 Per grid point and pose score (`pose_score.SCORES`): AP of the Table I columns (3D25, 3D50,
 10deg5cm, 10deg10cm; eval.ap, per category, then the mean over categories) and the recall at
@@ -68,8 +70,16 @@ def parse_grid(items: list[str]) -> dict[str, list]:
 def grid_points(grid: dict[str, list], default: SolverConfig) -> list[dict]:
     """Every combination of the grid values (the defaults added to each field's list), as override dicts."""
     names = sorted(grid)
-    axes = [sorted(set(grid[n]) | {getattr(default, n)}, key=lambda v: (str(type(v)), v)) for n in names]
+    axes = [sorted({_like(v, getattr(default, n)) for v in grid[n]} | {getattr(default, n)},
+                   key=lambda v: (str(type(v)), v)) for n in names]
     return [dict(zip(names, combo)) for combo in itertools.product(*axes)]
+
+
+def _like(value, default):
+    """`value` as a float where the default is a float (so 5 and 5.0 are one grid value)."""
+    if isinstance(default, float) and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    return value
 
 
 def point_name(point: dict) -> str:
@@ -198,6 +208,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--spp", type=int, default=None)
     parser.add_argument("--render", action="append", default=[], metavar="FIELD=VALUE",
                         help="RenderConfig override (JSON value), e.g. denoise=false")
+    parser.add_argument("--render-as", default="trained", choices=("trained", "env"),
+                        help="'trained': render as the checkpoint's render_settings.json records (default); "
+                             "'env': the env's current defaults")
     parser.add_argument("--min-pixels", type=int, default=100)
     parser.add_argument("--max-scenes", type=int, default=2000)
     parser.add_argument("--threads", type=int, default=1)
@@ -216,21 +229,23 @@ def main(argv: list[str] | None = None) -> dict:
     import torch
 
     from perception.stereopose.estimator import StereoPoseEstimator
-    from perception.stereopose.scene_cache import parse_render_overrides
+    from perception.stereopose.scene_cache import render_choice
 
     torch.set_num_threads(args.threads)
     drjit.set_thread_count(args.threads)
     estimator = StereoPoseEstimator(args.checkpoint, device=args.device)
+    args.spp, render_overrides = render_choice(estimator.checkpoint, args.spp, args.render,
+                                               args.render_as == "trained")
     default = estimator.solver_config
     points = grid_points(grid, default)
     default_point = point_name({k: getattr(default, k) for k in grid})
+    assert default_point in {point_name(p) for p in points}, default_point
     start = time.perf_counter()
     rows: dict[str, list[dict]] = {point_name(p): [] for p in points}
     render = {}
     for category in args.categories:
         part, render[category] = collect(estimator, category, args.objects, args.seed, args.image_size, args.spp,
-                                         args.min_pixels, points, args.max_scenes,
-                                         parse_render_overrides(args.render))
+                                         args.min_pixels, points, args.max_scenes, render_overrides)
         for name, records in part.items():
             rows[name] += records
         print(f"{category}: {len(part[default_point])} objects from {render[category]['scenes']} scenes "

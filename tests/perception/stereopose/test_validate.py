@@ -17,6 +17,8 @@ def test_grid_parsing_adds_the_defaults_and_refuses_unknown_fields():
     assert grid == {"max_rescale": [0.2, 0.5], "pnp_reproj_px": [3, 8]}
     points = grid_points(grid, SolverConfig())
     assert len(points) == 9 and {"max_rescale": 0.3, "pnp_reproj_px": 5.0} in points
+    assert len(grid_points({"pnp_reproj_px": [3, 5]}, SolverConfig())) == 2  # 5 is the default 5.0
+    assert point_name(grid_points({"pnp_reproj_px": [5]}, SolverConfig())[0]) == "pnp_reproj_px=5.0"
     assert point_name({"max_rescale": 0.3}) == "max_rescale=0.3"
     with pytest.raises(ValueError, match="FIELD one of"):
         parse_grid(["max_rescael=0.2"])
@@ -86,3 +88,16 @@ def test_validation_scenes_are_not_training_scenes():
     training = {state([0, i]) for i in range(2000)}
     assert not {state(scene_seed(VALIDATION_SEED, i)) for i in range(500)} & training
     assert scene_seed(VALIDATION_SEED, 3) != scene_seed(0, 3)  # nor the benchmark's / diagnosis' stream
+
+
+def test_runs_render_as_the_checkpoint_was_trained_unless_told_otherwise(tmp_path):
+    from envs.render_settings import BEFORE_ISSUE_14, write_render_settings
+    from perception.stereopose.scene_cache import render_choice
+
+    assert render_choice(tmp_path, None, ["denoise=true"], True) == (None, (("denoise", True),))  # no record
+    write_render_settings(tmp_path, BEFORE_ISSUE_14)
+    spp, overrides = render_choice(tmp_path, None, [], True)
+    assert spp == 16 and dict(overrides)["denoise"] is False and dict(overrides)["sample_dark_lights"] is True
+    spp, overrides = render_choice(tmp_path, 8, ["denoise=true"], True)
+    assert spp == 8 and dict(overrides)["denoise"] is True  # explicit settings win
+    assert render_choice(tmp_path, None, [], False) == (None, ())
