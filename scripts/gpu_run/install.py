@@ -24,7 +24,7 @@ from pathlib import Path
 _PROBE = r"""
 import json, sys
 from importlib import metadata
-names = json.loads(sys.argv[1])
+names, check = json.loads(sys.argv[1]), json.loads(sys.argv[2])
 found = {}
 for n in names:
     try:
@@ -36,8 +36,8 @@ try:
 except ImportError:
     from pip._vendor.packaging.requirements import Requirement
 unmet = set()
-for n, v in found.items():
-    if v is None:
+for n in check:
+    if found.get(n) is None:
         continue
     for text in metadata.requires(n) or []:
         r = Requirement(text)
@@ -113,11 +113,13 @@ def stage_environment(repo: Path, site: Path) -> dict[str, str]:
     return env
 
 
-def probe_packages(python: str, names: list[str], env: dict[str, str], timeout: float = 120.0) -> dict:
-    """{"python", "executable", "found": {name: version | None}, "unmet": [requirements of found ones]}."""
+def probe_packages(python: str, names: list[str], env: dict[str, str], check: list[str] = (),
+                   timeout: float = 120.0) -> dict:
+    """{"python", "executable", "found": {name: version | None}, "unmet": [requirements of the `check`
+    distributions (those set-up installed) that are not installed]}."""
     try:
-        run = subprocess.run([python, "-c", _PROBE, json.dumps(names)], capture_output=True, text=True,
-                             env=env, timeout=timeout)
+        run = subprocess.run([python, "-c", _PROBE, json.dumps(names), json.dumps(list(check))],
+                             capture_output=True, text=True, env=env, timeout=timeout)
     except (OSError, subprocess.TimeoutExpired) as err:
         raise SetupError(f"cannot run {python}: {err}") from None
     if run.returncode != 0:
@@ -129,7 +131,8 @@ def pip_install(python: str, specs: list[str], site: Path, env: dict[str, str], 
                 timeout: float) -> None:
     """`pip install --target SITE --no-deps SPECS` (from `wheels` only, when given); SetupError on failure."""
     site.mkdir(parents=True, exist_ok=True)
-    cmd = [python, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(site), "--no-compile"]
+    cmd = [python, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(site), "--no-compile",
+           "--retries", "1"]
     if wheels is not None:
         cmd += ["--no-index", "--find-links", str(wheels)]
     try:
@@ -175,7 +178,8 @@ def ensure_environment(repo: Path, site: Path, deadline: float, python: str | No
             break
         pip_install(python, missing, site, env, wheels, deadline - time.time())
         result.installed += missing
-        state = probe_packages(python, sorted(set(pins) | set(state["found"]) | set(state["unmet"])), env)
+        names = [spec.split("==")[0] for spec in result.installed]
+        state = probe_packages(python, sorted(set(pins) | set(state["found"]) | set(names)), env, check=names)
     else:
         raise SetupError(f"requirements still unmet after {rounds} rounds of installs: {state['unmet']}")
     result.version_mismatches = {n: f"pinned {pins[n]}, found {v}" for n, v in state["found"].items()

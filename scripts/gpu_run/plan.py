@@ -33,7 +33,8 @@ class RunPlan:
     categories: tuple[str, ...] = CATEGORIES
     image_size: tuple[int, int] = (640, 480)
     fx: float = 600.0
-    datagen_spp: int = 16
+    datagen_spp: int | None = None
+    """RGB spp of the shards (None: the data generator's default; denoising as the renderer's default)."""
     crop_size: int = 224
     """Side of the stored crops: the paper's network input, so no resampling."""
     min_pixels: int = 150

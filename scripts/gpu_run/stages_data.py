@@ -118,9 +118,10 @@ def datagen_config(plan: RunPlan, split: str, seed: int):
     from perception.stereopose.datagen import DatagenConfig
 
     width, height = plan.image_size
+    spp = {} if plan.datagen_spp is None else {"spp": plan.datagen_spp}
     return DatagenConfig(split=split, categories=plan.categories, seed=seed, crop_size=plan.crop_size, width=width,
-                         height=height, fx=plan.fx, spp=plan.datagen_spp, num_objects=plan.num_objects,
-                         min_pixels=plan.min_pixels, scenes_per_shard=plan.scenes_per_shard, instances=plan.instances)
+                         height=height, fx=plan.fx, num_objects=plan.num_objects, min_pixels=plan.min_pixels,
+                         scenes_per_shard=plan.scenes_per_shard, instances=plan.instances, **spp)
 
 
 def render_shards(plan: RunPlan, split: str, deadline: float) -> dict:

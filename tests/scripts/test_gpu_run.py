@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+import zipfile
 import sys
 import time
 from pathlib import Path
@@ -165,3 +166,35 @@ def test_set_up_reads_the_pins_and_names_what_it_cannot_install(tmp_path):
     with pytest.raises(SetupError, match="no-such-package-tgrasp==1.0 from the wheels in"):
         ensure_environment(tmp_path, tmp_path / "site", time.time() + 120, python=sys.executable,
                            wheels=tmp_path / "wheels")
+
+
+def _wheel(folder: Path, name: str, requires: tuple[str, ...] = ()) -> None:
+    """A minimal pure-Python wheel NAME-1.0 whose module NAME holds VALUE = 1."""
+    dist = f"{name}-1.0.dist-info"
+    meta = "Metadata-Version: 2.1\nName: " + name + "\nVersion: 1.0\n" + "".join(f"Requires-Dist: {r}\n" for r in requires)
+    files = {f"{name}/__init__.py": "VALUE = 1\n", f"{dist}/METADATA": meta,
+             f"{dist}/WHEEL": "Wheel-Version: 1.0\nGenerator: test\nRoot-Is-Purelib: true\nTag: py3-none-any\n"}
+    files[f"{dist}/RECORD"] = "".join(f"{f},,\n" for f in files) + f"{dist}/RECORD,,\n"
+    with zipfile.ZipFile(folder / f"{name}-1.0-py3-none-any.whl", "w") as z:
+        for path, text in files.items():
+            z.writestr(path, text)
+
+
+def test_set_up_installs_only_what_is_missing_with_its_requirements(tmp_path):
+    import numpy
+
+    (tmp_path / "wheels").mkdir()
+    _wheel(tmp_path / "wheels", "tgrasp_fake_dep", requires=("tgrasp_fake_sub", "numpy"))
+    _wheel(tmp_path / "wheels", "tgrasp_fake_sub")
+    (tmp_path / "pyproject.toml").write_text(
+        f'[project]\ndependencies = ["numpy=={numpy.__version__}", "tgrasp_fake_dep==1.0"]\n')
+    site = tmp_path / "site"
+    env = ensure_environment(tmp_path, site, time.time() + 300, python=sys.executable, wheels=tmp_path / "wheels")
+    assert env.installed == ["tgrasp_fake_dep==1.0", "tgrasp_fake_sub"]  # numpy is there already
+    assert sorted(p.name for p in site.iterdir() if not p.name.endswith("dist-info")) == ["tgrasp_fake_dep",
+                                                                                           "tgrasp_fake_sub"]
+    check = subprocess.run([env.python, "-c", "import tgrasp_fake_dep, tgrasp_fake_sub, numpy; print(numpy.__file__)"],
+                           env=env.env, capture_output=True, text=True)
+    assert check.returncode == 0 and str(site) not in check.stdout
+    again = ensure_environment(tmp_path, site, time.time() + 300, python=sys.executable, wheels=tmp_path / "wheels")
+    assert again.installed == [] and again.torch["torch"]
