@@ -40,7 +40,8 @@ def run(scenes: int, seed: int) -> dict:
         for index in range(DEFAULT_COUNTS["test"]):
             collision_mesh(make_asset(category, "test", index))
     resets, plans, trials, steps, objects = [], [], [], [], []
-    env = TransparentGraspEnv(split="test", num_objects=(3, 5), image_size=(64, 48), spp=1, depth_sensor="none")
+    env = TransparentGraspEnv(split="test", num_objects=(3, 5), image_size=(64, 48), spp=1, depth_sensor="none",
+                              denoise=False)
     oracle = OracleEstimator()
     try:
         for k in range(scenes):
