@@ -189,6 +189,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--image-size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
     parser.add_argument("--spp", type=int, default=None)
+    parser.add_argument("--denoise", action=argparse.BooleanOptionalAction, default=BenchmarkConfig.denoise,
+                        help="denoise the RGB views (OIDN); --no-denoise renders as the shipped checkpoints were trained")
     parser.add_argument("--sensor", default="active_stereo", choices=("active_stereo", "heuristic", "none"))
     parser.add_argument("--min-pixels", type=int, default=BenchmarkConfig.min_visible_pixels,
                         help="objects with fewer visible pixels in either view are not evaluated")
@@ -214,7 +216,8 @@ def main(argv: list[str] | None = None) -> int:
                       split=args.split, scenes=scenes, objects=args.objects, seed=args.seed,
                       num_objects=tuple(args.num_objects), image_size=tuple(args.image_size),
                       depth_sensor=args.sensor, grasp=not args.no_grasp, min_visible_pixels=args.min_pixels,
-                      qualitative=args.qualitative, estimate_timeout_s=args.estimate_timeout or None)
+                      qualitative=args.qualitative, estimate_timeout_s=args.estimate_timeout or None,
+                      denoise=args.denoise)
         if args.categories:
             fields["categories"] = tuple(args.categories)
         if args.spp is not None:
