@@ -3,7 +3,8 @@
     save_checkpoint(out, model, config, {"command": ..., "data": ...})
     model, config = load_checkpoint(out, DFNetConfig, lambda c: DFNet(c.model), make_command="python -m ...")
 
-`model.pt` is a CPU state_dict that loads with torch.load(path, weights_only=True); config.json
+`model.pt` is a CPU state_dict that loads with torch.load(path, weights_only=True), or its int8
+export (`perception.training.export`, read back as fp32 by `load_weights`); config.json
 is the dataclass config (`perception.training.config`). A missing, corrupt or incompatible
 checkpoint raises `CheckpointError` naming the path (and the command that makes it, when given).
 The training state for --resume (optimizer, step, ...) lives apart in `resume/state.pt`, which is
@@ -21,6 +22,7 @@ from torch import nn
 from assets.atomic import atomic_write, atomic_write_text
 from perception.api import CheckpointError
 from perception.training.config import config_from_json, config_to_json
+from perception.training.export import unpack_state_dict
 
 MODEL_FILE, CONFIG_FILE, TRAIN_FILE = "model.pt", "config.json", "train.json"
 RESUME_FILE = Path("resume") / "state.pt"
@@ -47,7 +49,7 @@ def save_checkpoint(directory: str | Path, model: nn.Module, config, train_info:
 
 
 def load_weights(path: Path, hint: str = "") -> dict[str, torch.Tensor]:
-    """A state_dict file loaded with weights_only=True on the CPU.
+    """A state_dict file loaded with weights_only=True on the CPU (an int8 export comes back as fp32).
 
     CheckpointError (naming `path`, then `hint`) when the file is truncated, random bytes, a
     pickle of something other than tensors, or not a dict of tensors.
@@ -59,7 +61,7 @@ def load_weights(path: Path, hint: str = "") -> dict[str, torch.Tensor]:
                               f"({type(err).__name__}){hint}") from None
     if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
         raise CheckpointError(f"{path} holds a {type(state).__name__}, not a state_dict of tensors{hint}")
-    return state
+    return unpack_state_dict(state)
 
 
 def _hint(make_command: str) -> str:

@@ -23,7 +23,7 @@ from scripts.gpu_run.report import (TIMING_KEYS, Summary, collect_timings, datag
 from scripts.gpu_run.runner import StageResult, run_stage
 
 REPO = Path(__file__).resolve().parents[2]
-WORK_PARTS = ("test_data", "train_data", "train", "exported_fp32")
+WORK_PARTS = ("test_data", "train_data", "train")
 """Subdirectories of the work directory a run owns (cleared at its start)."""
 OUT_PARTS = ("stages", "logs", "eval", "checkpoint", "summary.json", "timings.json", "train.json", "loss_curve.png",
              "plan.json")
@@ -56,7 +56,7 @@ def clear(root: Path, parts: tuple[str, ...]) -> None:
 def missing_prerequisite(name: str, plan: RunPlan) -> str | None:
     """Why stage `name` cannot run (a missing input), or None."""
     needs = {"train": plan.path("train_data", "manifest.json"), "export": plan.path("train", "model.pt"),
-             "nocs_eval": plan.path("exported_fp32", "model.pt"), "pose_eval": plan.path("exported_fp32", "model.pt"),
+             "nocs_eval": plan.out_path("checkpoint", "model.pt"), "pose_eval": plan.out_path("checkpoint", "model.pt"),
              "score": plan.out_path("eval", "pose")}
     path = needs.get(name)
     if path is not None and not path.exists():

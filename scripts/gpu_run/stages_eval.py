@@ -14,7 +14,7 @@ def eval_config(plan: RunPlan):
     fixed seed, stereo RGB only, `plan.eval_objects` objects per split, no grasps."""
     from eval.bench_config import BenchmarkConfig
 
-    kwargs = {"checkpoint": str(plan.path("exported_fp32")), "device": plan.device}
+    kwargs = {"checkpoint": str(plan.out_path("checkpoint")), "device": plan.device}
     return BenchmarkConfig(estimators=("stereopose",), estimator_kwargs={"stereopose": kwargs}, split="test",
                            scenes=10000, objects=plan.eval_objects, seed=plan.seed, image_size=tuple(plan.image_size),
                            spp=plan.eval_spp, depth_sensor="none", min_visible_pixels=plan.eval_min_pixels,

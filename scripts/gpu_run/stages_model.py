@@ -83,10 +83,10 @@ def train_until_deadline(plan: RunPlan, deadline: float) -> dict:
 
 def export_checkpoint(plan: RunPlan, deadline: float) -> dict:
     """OUT/checkpoint: the trained network as fp32 when it fits CHECKPOINT_LIMIT_BYTES, else as the
-    int8 export (perception.stereopose.export), with config.json, train.json, the loss log and curve;
+    int8 export (perception.training.export), with config.json, train.json, the loss log and curve;
     train.json and loss_curve.png also at OUT's top level."""
     from perception.stereopose.checkpoint import load_state_dict
-    from perception.stereopose.export import pack_int8
+    from perception.training.export import pack_int8
 
     source, target = plan.path("train"), plan.out_path("checkpoint")
     target.mkdir(parents=True, exist_ok=True)
@@ -95,35 +95,22 @@ def export_checkpoint(plan: RunPlan, deadline: float) -> dict:
     kind = "fp32"
     if (target / "model.pt").stat().st_size > CHECKPOINT_LIMIT_BYTES:
         torch.save(pack_int8(state), target / "model.pt")
-        kind = "int8 per-channel (perception.stereopose.export; unpack_state_dict reads it back as fp32)"
+        kind = "int8 per-channel (perception.training.export; load_model reads it back as fp32)"
     for name in CHECKPOINT_FILES:
         if (source / name).is_file():
             shutil.copy2(source / name, target / name)
     for name in ("train.json", "loss_curve.png"):
         if (source / name).is_file():
             shutil.copy2(source / name, plan.out_path(name))
-    fp32_copy(target, plan.path("exported_fp32"))  # what the evaluations load: the export's own weights
     info = json.loads((source / "train.json").read_text())
     (target / "EXPORT.md").write_text(
         f"# StereoPose '{info['config']}' checkpoint from scripts/gpu_run.sh\n\nmodel.pt: {kind}; "
         f"{info['steps']} steps on {info['device']} ({info.get('stop_reason', '')}).\n"
-        "Load: `perception.stereopose.export.unpack_state_dict(torch.load('model.pt', weights_only=True))` "
-        "gives the fp32 state_dict of the network built from config.json.\n")
+        "Load: `perception.stereopose.checkpoint.load_model(DIR)` (an int8 model.pt comes back as fp32), "
+        "or `make_estimator('stereopose', checkpoint=DIR)`.\n")
     return {"kind": kind.split()[0], "bytes": (target / "model.pt").stat().st_size,
             "fp32_bytes": sum(t.numel() * t.element_size() for t in state.values()),
             "steps": info["steps"], "limit_bytes": CHECKPOINT_LIMIT_BYTES}
-
-
-def fp32_copy(checkpoint: Path, target: Path) -> Path:
-    """A checkpoint directory with `checkpoint`'s weights unpacked to fp32 (what load_model reads)."""
-    from perception.stereopose.export import unpack_state_dict
-
-    target.mkdir(parents=True, exist_ok=True)
-    state = unpack_state_dict(torch.load(checkpoint / "model.pt", map_location="cpu", weights_only=True))
-    torch.save(state, target / "model.pt")
-    for name in ("config.json", "train.json"):
-        shutil.copy2(checkpoint / name, target / name)
-    return target
 
 
 @torch.no_grad()
@@ -154,7 +141,7 @@ def evaluate_nocs(plan: RunPlan, deadline: float) -> dict:
 
     device = torch.device(plan.device)
     configure_torch(device)
-    exported = plan.path("exported_fp32")
+    exported = plan.out_path("checkpoint")
     results = {}
     for name, directory in (("exported", exported), ("trained_fp32", plan.path("train"))):
         model = load_model(directory, device)

@@ -41,15 +41,10 @@ def test_toy_run_passes_every_stage(toy):
 
 
 def test_toy_run_writes_a_loadable_checkpoint_and_its_record(toy):
-    import torch
-
-    from perception.stereopose.checkpoint import load_config
-    from perception.stereopose.export import unpack_state_dict
-    from perception.stereopose.model import StereoPoseNet
+    from perception.stereopose.checkpoint import load_model
 
     _, out, _ = toy
-    net = StereoPoseNet(load_config(out / "checkpoint"))
-    net.load_state_dict(unpack_state_dict(torch.load(out / "checkpoint" / "model.pt", weights_only=True)))
+    assert load_model(out / "checkpoint").config.name == "cpu"
     assert (out / "checkpoint" / "model.pt").stat().st_size <= 25e6
     record = json.loads((out / "train.json").read_text())
     assert record["steps"] == 3 and record["stop_reason"] == "steps" and record["data"]["samples"] > 0

@@ -2,12 +2,19 @@
 import pytest
 import torch
 
+from perception.stereopose.checkpoint import load_model, save_checkpoint
 from perception.stereopose.config import get_config
 from perception.stereopose.data import ShardDataset, collate
-from perception.stereopose.export import (MARKER, is_packed, pack_int8, quantize_per_channel, state_bytes,
+from perception.training.export import (MARKER, is_packed, pack_int8, quantize_per_channel, state_bytes,
                                           unpack_state_dict)
 from perception.stereopose.model import StereoPoseNet
 from tests.perception.stereopose.conftest import tiny_config
+from tests.perception.stereopose.synthetic_shards import write_shard_dir
+
+
+@pytest.fixture(scope="module")
+def shard_dir(tmp_path_factory):
+    return write_shard_dir(tmp_path_factory.mktemp("shards") / "train", n_samples=4, per_shard=4, crop_size=32)
 
 
 def test_per_channel_quantization_is_within_half_a_step():
@@ -40,6 +47,20 @@ def test_packed_state_dict_round_trips_and_keeps_the_network_outputs(shard_dir, 
     assert (a["left_front"] - b["left_front"]).abs().max() < 0.05
     with pytest.raises(ValueError, match="already packed"):
         pack_int8(packed)
+
+
+def test_load_model_reads_an_int8_checkpoint_as_fp32(tmp_path, shard_dir):
+    torch.manual_seed(1)
+    config = tiny_config()
+    net = StereoPoseNet(config).eval()
+    save_checkpoint(tmp_path / "ckpt", net)
+    torch.save(pack_int8(net.state_dict()), tmp_path / "ckpt" / "model.pt")
+    loaded = load_model(tmp_path / "ckpt")
+    expected = unpack_state_dict(pack_int8(net.state_dict()))
+    assert all(torch.equal(loaded.state_dict()[k], v) for k, v in expected.items())
+    batch = collate(list(ShardDataset(shard_dir, config, seed=0, max_samples=2)))
+    with torch.no_grad():
+        assert (loaded.forward_batch(batch)["left_back"] - net.forward_batch(batch)["left_back"]).abs().max() < 0.05
 
 
 def test_paper_config_export_fits_the_checkpoint_limit():
