@@ -193,3 +193,31 @@ def test_set_up_installs_only_what_is_missing_with_its_requirements(tmp_path):
     assert check.returncode == 0 and str(site) not in check.stdout
     again = ensure_environment(tmp_path, site, time.time() + 300, python=sys.executable, wheels=tmp_path / "wheels")
     assert again.installed == [] and again.torch["torch"]
+
+
+@pytest.mark.slow  # ~30 s: two tiny scenes rendered before the stop
+def test_training_shards_stopped_mid_run_keep_their_finished_shards(tmp_path):
+    import dataclasses
+    import signal
+
+    from perception.stereopose.shards import read_manifest
+    from scripts.gpu_run.plan import toy_plan
+
+    plan = dataclasses.replace(toy_plan(str(tmp_path / "out"), str(tmp_path / "work")), train_scenes=None,
+                               scenes_per_shard=1)
+    (tmp_path / "plan.json").write_text(plan.to_json())
+    argv = [sys.executable, "-m", "scripts.gpu_run.stage", "train_data", "--plan", str(tmp_path / "plan.json"),
+            "--deadline", str(time.time() + 600)]
+    child = subprocess.Popen(argv, cwd=REPO, start_new_session=True, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL, env={**os.environ, "PYTHONPATH": str(REPO)})
+    manifest = Path(plan.work) / "train_data" / "manifest.json"
+    try:
+        while child.poll() is None and not (manifest.is_file() and len(json.loads(manifest.read_text())["shards"]) >= 2):
+            time.sleep(0.2)
+    finally:
+        os.killpg(child.pid, signal.SIGKILL)  # as the orchestrator does at the deadline
+        child.wait()
+    counts = finish_manifest(manifest.parent)
+    kept = read_manifest(manifest.parent)  # every listed shard exists and the format holds
+    assert counts["shards"] >= 2 and counts["scenes"] == counts["shards"] and kept.samples == counts["samples"]
+    assert json.loads(manifest.read_text())["requested_scenes"] == 1_000_000
