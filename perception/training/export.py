@@ -6,8 +6,8 @@ tensor with >= 2 dims and >= `min_numel` elements (conv and linear weights) as i
 `round(w / scale)` with a symmetric fp32 scale per output channel (dim 0); the rest (biases,
 batch-norm parameters and statistics, counters) stays as it is. `unpack_state_dict` turns such a
 dict back into an ordinary fp32 state_dict and leaves any other state_dict unchanged, so
-`perception.training.checkpoint.load_weights` (and every `load_model`) reads both kinds of `model.pt`. Everything stays a plain dict of tensors:
-`torch.load(..., weights_only=True)` loads it.
+`perception.training.checkpoint.load_weights` (and every `load_model`) reads both kinds of
+`model.pt`. Everything stays a plain dict of tensors: `torch.load(..., weights_only=True)` loads it.
 
     packed = pack_int8(model.state_dict())
     state = unpack_state_dict(packed)     # fp32; |w - w'| <= scale / 2 per element

@@ -78,7 +78,8 @@ def stage_deadlines(budget: BudgetConfig, setup_end_s: float) -> dict[str, float
     end = budget.total_s - budget.finish_s
     left = end - setup_end_s
     if left <= 0:
-        raise ValueError(f"set-up took {setup_end_s:.0f} s of a {budget.total_s:.0f} s run: no time left for the stages")
+        raise ValueError(f"set-up took {setup_end_s:.0f} s of a {budget.total_s:.0f} s run: "
+                         "no time left for the stages")
     fixed_total = sum(budget.fixed_s.values())
     scale = min(1.0, budget.fixed_share_max * left / fixed_total)
     flexible = left - scale * fixed_total

@@ -56,7 +56,8 @@ import json, torch
 info = {"torch": torch.__version__, "cuda_build": torch.version.cuda, "cuda_available": torch.cuda.is_available()}
 if info["cuda_available"]:
     p = torch.cuda.get_device_properties(0)
-    info.update(device_name=p.name, device_memory_gb=round(p.total_memory / 2**30, 1), device_count=torch.cuda.device_count())
+    info.update(device_name=p.name, device_memory_gb=round(p.total_memory / 2**30, 1),
+                device_count=torch.cuda.device_count())
 print(json.dumps(info))
 """
 

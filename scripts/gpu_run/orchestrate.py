@@ -34,9 +34,11 @@ GRACE_S = {"train": 20.0}
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="scripts/gpu_run.sh", description=__doc__.splitlines()[0])
     p.add_argument("out", type=Path, help="OUT_DIR: checkpoint, train.json, loss curve, timings.json, summary.json")
-    p.add_argument("--minutes", type=float, default=None, help="wall-clock budget, set-up included (default 12; --toy 10)")
+    p.add_argument("--minutes", type=float, default=None,
+                   help="wall-clock budget, set-up included (default 12; --toy 10)")
     p.add_argument("--toy", action="store_true", help="the CPU rehearsal: every stage, tiny sizes")
-    p.add_argument("--work", type=Path, default=None, help="scratch directory (default: runs/gpu_run_work in the checkout)")
+    p.add_argument("--work", type=Path, default=None,
+                   help="scratch directory (default: runs/gpu_run_work in the checkout)")
     p.add_argument("--workers", type=int, default=None, help="rendering processes (default: cores - 2)")
     p.add_argument("--python", default=None, help="interpreter for the stages (default: .venv's, else this one)")
     p.add_argument("--wheels", type=Path, default=None, help="install missing packages from this wheel folder only")
@@ -71,7 +73,8 @@ def judge(name: str, result: StageResult, datagen: dict | None) -> StageResult:
     kept; so does an unfinished collision stage (the renderers decompose what is left on demand)."""
     if name == "train_data" and result.status == "deadline" and datagen and datagen.get("samples", 0) > 0:
         result.status = "ok"
-        result.note = f"stopped at its deadline as planned; {datagen['scenes']} scenes, {datagen['samples']} samples kept"
+        result.note = (f"stopped at its deadline as planned; {datagen['scenes']} scenes, "
+                       f"{datagen['samples']} samples kept")
     if name == "collision" and result.status == "deadline":
         result.status, result.note = "ok", "stopped at its deadline; the renderers decompose the remaining hulls"
     return result
@@ -113,7 +116,8 @@ def main(argv: list[str] | None = None) -> int:
                                      "command": " ".join(["scripts/gpu_run.sh", *(argv or sys.argv[1:])]),
                                      "host": socket.gethostname(), "cores": os.cpu_count(), "work": str(work)})
     try:
-        environment = ensure_environment(REPO, work / "site", started + budget.setup_deadline_s, args.python, args.wheels)
+        environment = ensure_environment(REPO, work / "site", started + budget.setup_deadline_s, args.python,
+                                         args.wheels)
     except SetupError as err:
         summary.stage("setup", {"status": "failed", "seconds": time.time() - started, "note": str(err)})
         print(f"error: set-up failed: {err}", file=sys.stderr)
@@ -121,15 +125,16 @@ def main(argv: list[str] | None = None) -> int:
     summary.stage("setup", {"status": "ok", "seconds": environment.seconds, **environment.report()})
     torch_info = environment.torch
     if not args.toy and not torch_info.get("cuda_available"):
-        note = (f"no CUDA device usable by torch {torch_info.get('torch')} (CUDA build: {torch_info.get('cuda_build')}): "
-                "torch.cuda.is_available() is False")
+        note = (f"no CUDA device usable by torch {torch_info.get('torch')} "
+                f"(CUDA build: {torch_info.get('cuda_build')}): torch.cuda.is_available() is False")
         summary.stage("cuda", {"status": "failed", "seconds": 0.0, "note": note})
         print(f"error: {note}. Install a CUDA build of torch, or run --toy.", file=sys.stderr)
         return 2
     env = environment.env
     env.setdefault("TGRASP_CACHE_DIR", str(REPO / ".cache" / "gpu_run"))
     env.setdefault("MPLBACKEND", "Agg")
-    plan = toy_plan(str(out), str(work)) if args.toy else full_plan(str(out), str(work), os.cpu_count() or 1, args.workers)
+    cores = os.cpu_count() or 1
+    plan = toy_plan(str(out), str(work)) if args.toy else full_plan(str(out), str(work), cores, args.workers)
     (out / "plan.json").write_text(plan.to_json())
     deadlines = stage_deadlines(budget, time.time() - started)
     summary.update(plan=asdict(plan), deadlines_s=deadlines, python=environment.python)

@@ -48,7 +48,8 @@ def score_poses(plan: RunPlan, deadline: float) -> dict:
     splits = {}
     for split in plan.eval_splits:
         if (root / split / "records.jsonl").is_file():
-            store = RecordStore(root / split, dataclasses.replace(config, categories=SPLITS[split]))  # drops a cut scene
+            # opening the store drops the records of a scene cut short
+            store = RecordStore(root / split, dataclasses.replace(config, categories=SPLITS[split]))
             if store.records_path.stat().st_size > 0:
                 splits[split] = store.records_path
     if not splits:

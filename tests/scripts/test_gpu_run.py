@@ -113,7 +113,8 @@ def test_planned_steps_fit_the_seconds():
 
 def test_a_stage_past_its_deadline_is_stopped_with_its_children(tmp_path):
     pid_file = tmp_path / "grandchild.pid"
-    child = ("import subprocess, sys, time; g = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(120)']); "
+    child = ("import subprocess, sys, time; "
+             "g = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(120)']); "
              f"open({str(pid_file)!r}, 'w').write(str(g.pid)); time.sleep(120)")
     result = run_stage("sleepy", [sys.executable, "-c", child], time.time() + 3.0, tmp_path / "log.txt", grace_s=1.0)
     assert result.status == "deadline" and result.seconds < 60
@@ -166,7 +167,8 @@ def test_set_up_reads_the_pins_and_names_what_it_cannot_install(tmp_path):
 def _wheel(folder: Path, name: str, requires: tuple[str, ...] = ()) -> None:
     """A minimal pure-Python wheel NAME-1.0 whose module NAME holds VALUE = 1."""
     dist = f"{name}-1.0.dist-info"
-    meta = "Metadata-Version: 2.1\nName: " + name + "\nVersion: 1.0\n" + "".join(f"Requires-Dist: {r}\n" for r in requires)
+    meta = ("Metadata-Version: 2.1\nName: " + name + "\nVersion: 1.0\n"
+            + "".join(f"Requires-Dist: {r}\n" for r in requires))
     files = {f"{name}/__init__.py": "VALUE = 1\n", f"{dist}/METADATA": meta,
              f"{dist}/WHEEL": "Wheel-Version: 1.0\nGenerator: test\nRoot-Is-Purelib: true\nTag: py3-none-any\n"}
     files[f"{dist}/RECORD"] = "".join(f"{f},,\n" for f in files) + f"{dist}/RECORD,,\n"
@@ -212,7 +214,8 @@ def test_training_shards_stopped_mid_run_keep_their_finished_shards(tmp_path):
                              stderr=subprocess.DEVNULL, env={**os.environ, "PYTHONPATH": str(REPO)})
     manifest = Path(plan.work) / "train_data" / "manifest.json"
     try:
-        while child.poll() is None and not (manifest.is_file() and len(json.loads(manifest.read_text())["shards"]) >= 2):
+        while child.poll() is None and not (manifest.is_file()
+                                            and len(json.loads(manifest.read_text())["shards"]) >= 2):
             time.sleep(0.2)
     finally:
         os.killpg(child.pid, signal.SIGKILL)  # as the orchestrator does at the deadline
