@@ -2,7 +2,7 @@
 
 Depth completion in the manner of TransCG's DFNet (`depth_data`, `dfnet`, `train_dfnet`,
 `depth_eval`), an SPD-style RGB-D category-level estimator on completed / raw / ground-truth
-depth (`spd_model`, `train_spd`, `umeyama_fit`, `spd_estimator`: `spd_completed`, `spd_raw`,
+depth (`spd_model`, `train_spd`, `spd_estimator` (with `perception.similarity`): `spd_completed`, `spd_raw`,
 `spd_gtdepth`), and a KeyPose-style stereo keypoint estimator (`keypoints`, `keypose_model`,
 `train_keypose`, `keypose_estimator`: `keypose`). Checkpoints live in `assets/checkpoints/<name>/`
 (`dfnet`, `spd`, `keypose`); making them (CPU presets; `--threads 1` is fastest on a busy machine):

@@ -25,7 +25,7 @@ from perception.baselines.keypose_config import KeyPoseConfig
 from perception.baselines.keypose_data import stereo_input
 from perception.baselines.keypose_model import KeyPoseNet
 from perception.baselines.stereo_keypoints import full_disparity, triangulate_crops
-from perception.baselines.umeyama_fit import umeyama
+from perception.similarity import umeyama
 from perception.crops import crop_image, stereo_boxes
 from perception.stereopose.datagen import DatagenConfig
 

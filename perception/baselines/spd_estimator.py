@@ -29,7 +29,7 @@ from perception.baselines.shard_stream import collate
 from perception.baselines.spd_config import SPDConfig
 from perception.baselines.spd_data import spd_input
 from perception.baselines.spd_model import SPDNet
-from perception.baselines.umeyama_fit import extents_from_reconstruction, nocs_pose, ransac_similarity
+from perception.similarity import SimilarityError, extents_from_reconstruction, nocs_pose, ransac_similarity
 from perception.crops import crop_image, stereo_boxes
 
 SPD_CHECKPOINT = CHECKPOINT_ROOT / "spd"
@@ -116,9 +116,10 @@ class SPDEstimator(PoseEstimator):
         nocs, recon = out["nocs"].cpu().numpy(), out["reconstruction"].cpu().numpy()
         estimates = []
         for k, (slot, category) in enumerate(objects):
-            fit = ransac_similarity(nocs[k], inputs[k]["points_camera"], rng)
-            if isinstance(fit, str):
-                self.last_failures[slot] = fit
+            try:
+                fit = ransac_similarity(nocs[k], inputs[k]["points_camera"], rng)
+            except SimilarityError as err:
+                self.last_failures[slot] = str(err)
                 continue
             R, t, scale = nocs_pose(fit)
             estimates.append(PoseEstimate(slot, category, R, t, extents_from_reconstruction(recon[k], scale),

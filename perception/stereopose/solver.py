@@ -28,7 +28,7 @@ from perception.stereopose.solver_matching import match_views
 from perception.stereopose.solver_pnp import solve_pnp_ransac
 from perception.stereopose.solver_types import (PoseSolution, SolveFailure, SolverConfig, SolverError,
                                                 StereoCorrespondences)
-from perception.stereopose.solver_umeyama import ransac_similarity
+from perception.similarity import SimilarityError, ransac_similarity
 
 COLLINEAR = 1e-3
 """A point set whose second singular value is below this fraction of the first is degenerate."""
@@ -192,9 +192,12 @@ def solve_umeyama(data: StereoCorrespondences, config: SolverConfig, info: dict 
     info = {} if info is None else info
     check_inputs(data, config, info)
     tri = triangulate_matches(data, config, info)
-    fit = ransac_similarity(tri.nocs - 0.5, tri.points, np.random.default_rng(config.seed),
-                            config.umeyama_iterations, config.umeyama_sample, config.umeyama_inlier_factor,
-                            config.umeyama_min_inlier_ratio)
+    try:
+        fit = ransac_similarity(tri.nocs - 0.5, tri.points, np.random.default_rng(config.seed),
+                                config.umeyama_iterations, config.umeyama_sample, config.umeyama_inlier_factor,
+                                config.umeyama_min_inlier_ratio)
+    except SimilarityError as err:
+        raise SolverError(str(err)) from None
     check_scale(fit.scale, config)
     info.update(umeyama_inliers=int(fit.inliers.sum()))
     return finish(fit.R, fit.t, fit.scale, float(fit.inliers.mean()), data, config, info)

@@ -9,7 +9,7 @@ from perception.baselines.crop_points import backproject, crop_to_full
 from perception.baselines.keypoints import keypoints_of
 from perception.baselines.keypose_estimator import fit_keypoints
 from perception.baselines.stereo_keypoints import full_disparity, project_to_crops, triangulate_crops
-from perception.baselines.umeyama_fit import (extents_from_reconstruction, nocs_pose, ransac_similarity, umeyama,
+from perception.similarity import (SimilarityError, extents_from_reconstruction, nocs_pose, ransac_similarity, umeyama,
                                               umeyama_batch)
 from perception.stereopose.preprocess import pixels_to_uv
 from perception.stereopose.shards import NOCS_DIVISOR, read_manifest
@@ -53,14 +53,14 @@ def test_ransac_rejects_outliers_and_gives_up_on_noise():
     bad = rng.random(300) < 0.35
     p[bad] += rng.normal(0, 0.05, (bad.sum(), 3))
     fit = ransac_similarity(q, p, np.random.default_rng(2))
-    assert not isinstance(fit, str)
     # outliers displaced by less than the threshold (0.1 x NOCS diameter x scale) count as inliers
     assert fit.scale == pytest.approx(s, rel=1e-3) and angle_deg(fit.R, R) < 1.0
     assert not np.any(fit.inliers & (np.linalg.norm(p - (s * q @ R.T + t), axis=1) > 0.045))
     assert fit.inliers[~bad].all()
-    reason = ransac_similarity(q, rng.normal(0, 1.0, (300, 3)), np.random.default_rng(3), min_inlier_ratio=0.5)
-    assert isinstance(reason, str) and "inliers" in reason
-    assert isinstance(ransac_similarity(q[:4], p[:4], rng), str)
+    with pytest.raises(SimilarityError, match="inlier"):
+        ransac_similarity(q, rng.normal(0, 1.0, (300, 3)), np.random.default_rng(3), min_inlier_ratio=0.5)
+    with pytest.raises(SimilarityError, match="too few"):
+        ransac_similarity(q[:4], p[:4], rng)
 
 
 def test_spd_fit_from_exact_depth_and_nocs_gives_the_true_pose(crop_shards):
@@ -76,7 +76,6 @@ def test_spd_fit_from_exact_depth_and_nocs_gives_the_true_pose(crop_shards):
         points = backproject(uv, sample["left_depth"][pixels[:, 0], pixels[:, 1]], sample["K"])
         nocs = sample["left_front"][pixels[:, 0], pixels[:, 1]].astype(np.float64) / NOCS_DIVISOR
         fit = ransac_similarity(nocs, points, np.random.default_rng(0))
-        assert not isinstance(fit, str)
         R, t, s = nocs_pose(fit)
         assert angle_deg(R, sample["R"].astype(float)) < 0.3
         assert np.linalg.norm(t - sample["t"]) < 1e-3

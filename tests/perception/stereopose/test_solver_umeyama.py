@@ -8,8 +8,7 @@ from perception.oracle import rotation_about
 from perception.stereopose.solver_geometry import (depth_rescale_factor, robust_scale, shape_extents,
                                                    spread_ratio, triangulate_rectified, trimmed_mean)
 from perception.stereopose.solver_matching import match_views, mutual_nearest
-from perception.stereopose.solver_types import SolverError
-from perception.stereopose.solver_umeyama import ransac_similarity, umeyama
+from perception.similarity import SimilarityError, ransac_similarity, umeyama
 
 K = np.array([[600.0, 0, 319.5], [0, 600.0, 239.5], [0, 0, 1]])
 
@@ -50,9 +49,9 @@ def test_ransac_similarity_ignores_outliers():
 
 def test_ransac_similarity_gives_up_on_noise_and_on_coincident_points():
     rng = np.random.default_rng(0)
-    with pytest.raises(SolverError, match="inlier ratio"):
+    with pytest.raises(SimilarityError, match="inlier ratio"):
         ransac_similarity(rng.random((100, 3)), rng.random((100, 3)), rng)
-    with pytest.raises(SolverError, match="degenerate"):
+    with pytest.raises(SimilarityError, match="degenerate"):
         ransac_similarity(np.zeros((50, 3)), rng.random((50, 3)), rng)
 
 

@@ -1,5 +1,8 @@
 """Similarity transforms between point sets: Umeyama (with the reflection fix) and SPD's RANSAC.
 
+The one implementation for every estimator (SPD and SGPA-style baselines, KeyPose's keypoint fit,
+StereoPose's 3D-3D variant); a fit that fails raises `SimilarityError` saying why.
+
     fit = ransac_similarity(nocs, points, rng)     # points ≈ fit.scale * fit.R @ nocs + fit.t
     R, t, s = nocs_pose(fit)                       # DESIGN §3: p = s R (q - 0.5) + t
 
@@ -12,6 +15,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+
+class SimilarityError(ValueError):
+    """No usable similarity: too few or degenerate points, or too few RANSAC inliers."""
 
 
 @dataclass
@@ -65,31 +72,31 @@ def residuals(src: np.ndarray, dst: np.ndarray, scale: np.ndarray, R: np.ndarray
 
 def ransac_similarity(src: np.ndarray, dst: np.ndarray, rng: np.random.Generator, max_hypotheses: int = 128,
                       sample_size: int = 5, threshold_fraction: float = 0.1,
-                      min_inlier_ratio: float = 0.1) -> SimilarityFit | str:
-    """Robust similarity src (NOCS, (n, 3)) -> dst (camera, (n, 3)); a reason string on failure."""
+                      min_inlier_ratio: float = 0.1) -> SimilarityFit:
+    """Robust similarity src (NOCS, (n, 3)) -> dst (camera, (n, 3)); SimilarityError on failure."""
     src, dst = np.asarray(src, np.float64), np.asarray(dst, np.float64)
     n = len(src)
     if src.shape != dst.shape or src.ndim != 2 or src.shape[1] != 3:
         raise ValueError(f"src and dst must be equal (n, 3) arrays, got {src.shape}, {dst.shape}")
     if n < sample_size:
-        return f"only {n} correspondences (RANSAC needs {sample_size})"
+        raise SimilarityError(f"3D-3D fit failed: too few correspondences ({n} < {sample_size})")
     diameter = 2.0 * np.linalg.norm(src - src.mean(0), axis=1).max()
     if not np.isfinite(diameter) or diameter <= 0:
-        return "degenerate NOCS (all points equal)"
+        raise SimilarityError("degenerate geometry: source points coincide")
     samples = np.stack([rng.choice(n, sample_size, replace=False) for _ in range(max_hypotheses)])
     scale, R, t = umeyama_batch(src[samples], dst[samples])
     good = np.isfinite(scale) & (scale > 0)
     if not good.any():
-        return "no hypothesis with a positive scale"
+        raise SimilarityError("3D-3D fit failed: no hypothesis with a positive scale")
     scale, R, t = scale[good], R[good], t[good]
     inliers = residuals(src, dst, scale, R, t) < (threshold_fraction * diameter * scale)[:, None]
     best = int(np.argmax(inliers.sum(1)))
     chosen = inliers[best]
     if chosen.mean() < min_inlier_ratio or chosen.sum() < 3:
-        return f"RANSAC found {chosen.mean():.0%} inliers (< {min_inlier_ratio:.0%})"
+        raise SimilarityError(f"3D-3D fit failed: RANSAC inlier ratio {chosen.mean():.2f} below {min_inlier_ratio:.2f}")
     s, R_fit, t_fit = umeyama(src[chosen], dst[chosen])
     if not np.isfinite(s) or s <= 0:
-        return "refit on the inliers gave a non-positive scale"
+        raise SimilarityError("3D-3D fit failed: the refit on the inliers gave a non-positive scale")
     return SimilarityFit(s, R_fit, t_fit, chosen, int(good.sum()))
 
 
