@@ -136,7 +136,15 @@ def main(argv: list[str] | None = None) -> int:
     cores = os.cpu_count() or 1
     plan = toy_plan(str(out), str(work)) if args.toy else full_plan(str(out), str(work), cores, args.workers)
     (out / "plan.json").write_text(plan.to_json())
-    deadlines = stage_deadlines(budget, time.time() - started)
+    try:
+        deadlines = stage_deadlines(budget, time.time() - started)
+    except ValueError as err:  # set-up took the whole budget
+        summary.stage("plan", {"status": "failed", "seconds": 0.0, "note": str(err)})
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    print(f"python {environment.python_version} ({environment.python}), torch {torch_info.get('torch')}, "
+          f"device {torch_info.get('device_name', plan.device)}; installed: {environment.installed or 'nothing'}",
+          flush=True)
     summary.update(plan=asdict(plan), deadlines_s=deadlines, python=environment.python)
     datagen: dict[str, dict] = {}
     for name in STAGES:
