@@ -16,8 +16,8 @@ Per grid point and pose score (`pose_score.SCORES`): AP of the Table I columns (
 10deg5cm, 10deg10cm; eval.ap, per category, then the mean over categories) and the recall at
 10deg5cm (the AP a perfect ranking would reach). Choices, in this order:
 1. the score: at the default thresholds, the one with the smallest mean recall - AP gap at 10deg5cm;
-2. the thresholds: with that score, the grid point with the highest mean over categories and
-   Table I columns (ties: the default). Printed, and written to OUT/validation.json and
+2. the thresholds: with that score, by the mean over categories and Table I columns: of the grid
+   points within --tolerance (1.0) AP points of the best, the one changing the fewest defaults. Printed, and written to OUT/validation.json and
    OUT/validation.md with the render settings.
 """
 from __future__ import annotations
@@ -126,12 +126,23 @@ def ap_table(rows: list[dict], score: str) -> dict:
     return out
 
 
-def choose(tables: dict[str, dict[str, dict]], default_point: str, default_score: str) -> tuple[str, str]:
-    """(score, grid point): the score with the smallest mean 10deg5cm gap at the default point, then the
-    point with the highest table mean under it (ties keep the default)."""
+def changed_fields(point: str, default_point: str) -> int:
+    """How many FIELD=VALUE pairs of grid point `point` differ from the default point."""
+    a, b = dict(x.split("=") for x in point.split(",")), dict(x.split("=") for x in default_point.split(","))
+    return sum(a[k] != b.get(k) for k in a)
+
+
+def choose(tables: dict[str, dict[str, dict]], default_point: str, default_score: str,
+           tolerance: float = 1.0) -> tuple[str, str]:
+    """(score, grid point): the score with the smallest mean 10deg5cm gap at the default point
+    (ties keep the default score); then, under that score, among the grid points whose table mean
+    is within `tolerance` AP points of the best, the one that changes the fewest fields from the
+    defaults (then the higher mean), so validation noise alone does not move a default."""
     at_default = tables[default_point]
     score = min(SCORES, key=lambda s: (round(at_default[s]["mean"]["gap_10deg5cm"], 6), s != default_score))
-    point = max(tables, key=lambda p: (round(tables[p][score]["mean"]["table_mean"], 6), p == default_point))
+    means = {p: tables[p][score]["mean"]["table_mean"] for p in tables}
+    near = [p for p in tables if means[p] >= max(means.values()) - tolerance]
+    point = min(near, key=lambda p: (changed_fields(p, default_point), -means[p]))
     return score, point
 
 
@@ -213,6 +224,8 @@ def main(argv: list[str] | None = None) -> dict:
                              "'env': the env's current defaults")
     parser.add_argument("--min-pixels", type=int, default=100)
     parser.add_argument("--max-scenes", type=int, default=2000)
+    parser.add_argument("--tolerance", type=float, default=1.0,
+                        help="AP points within which a grid point counts as good as the best (see the choice)")
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--out", type=Path, default=Path("results/stereopose_validation"))
@@ -251,14 +264,15 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"{category}: {len(part[default_point])} objects from {render[category]['scenes']} scenes "
               f"({time.perf_counter() - start:.0f} s)", flush=True)
     tables = {p: {s: ap_table(r, s) for s in SCORES} for p, r in rows.items()}
-    score, point = choose(tables, default_point, default.score)
+    score, point = choose(tables, default_point, default.score, args.tolerance)
     md = markdown(tables, score, point, default_point, default.score)
     print(md)
     print(f"chosen score: {score} (default {default.score}); chosen thresholds: {point} (default {default_point})")
     args.out.mkdir(parents=True, exist_ok=True)
     result = {"command": "python -m perception.stereopose.validate " + " ".join(argv if argv is not None else _argv()),
               "checkpoint": str(estimator.checkpoint), "seed": args.seed, "objects_per_category": args.objects,
-              "solver_default": asdict(default), "grid": grid, "chosen": {"score": score, "point": point},
+              "solver_default": asdict(default), "grid": grid, "tolerance": args.tolerance,
+              "chosen": {"score": score, "point": point},
               "default": {"score": default.score, "point": default_point}, "tables": tables, "render": render,
               "records": rows, "wall_s": time.perf_counter() - start}
     (args.out / "validation.json").write_text(json.dumps(result, indent=1, default=_plain) + "\n")

@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from perception.stereopose import StereoPoseNet, save_checkpoint
+from perception.stereopose.solver_types import SolverConfig
 from tests.perception.stereopose.conftest import tiny_config
 
 SMALL = ["--image-size", "160", "120", "--spp", "2", "--min-pixels", "20", "--threads", "1"]
@@ -49,8 +50,9 @@ def test_validate_refuses_the_test_split_and_writes_its_tables(tiny_checkpoint, 
         main(["--split", "test"])
     monkeypatch.setenv("TGRASP_CACHE_DIR", str(tmp_path / "cache"))
     result = main(["--checkpoint", str(tiny_checkpoint), "--categories", "bottle", "--objects", "2",
-                   "--grid", "max_rescale=0.5", *SMALL, "--out", str(tmp_path / "v")])
-    assert set(result["tables"]) == {"max_rescale=0.3", "max_rescale=0.5"}
+                   "--grid", "max_rescale=0.25", *SMALL, "--out", str(tmp_path / "v")])
+    default = f"max_rescale={SolverConfig().max_rescale}"
+    assert set(result["tables"]) == {default, "max_rescale=0.25"}
     assert result["chosen"]["point"] in result["tables"]
     assert (tmp_path / "v" / "validation.md").read_text().startswith("# StereoPose validation")
-    assert len(result["records"]["max_rescale=0.3"]) == 2
+    assert len(result["records"][default]) == 2

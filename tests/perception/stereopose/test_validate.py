@@ -15,10 +15,10 @@ from perception.stereopose.validate import ap_table, choose, grid_points, parse_
 def test_grid_parsing_adds_the_defaults_and_refuses_unknown_fields():
     grid = parse_grid(["max_rescale=0.2, 0.5", "pnp_reproj_px=3,8"])
     assert grid == {"max_rescale": [0.2, 0.5], "pnp_reproj_px": [3, 8]}
-    points = grid_points(grid, SolverConfig())
+    points = grid_points(grid, SolverConfig(max_rescale=0.3, pnp_reproj_px=5.0))
     assert len(points) == 9 and {"max_rescale": 0.3, "pnp_reproj_px": 5.0} in points
-    assert len(grid_points({"pnp_reproj_px": [3, 5]}, SolverConfig())) == 2  # 5 is the default 5.0
-    assert point_name(grid_points({"pnp_reproj_px": [5]}, SolverConfig())[0]) == "pnp_reproj_px=5.0"
+    assert len(grid_points({"pnp_reproj_px": [3, 5]}, SolverConfig(pnp_reproj_px=5.0))) == 2  # 5 is the default 5.0
+    assert point_name(grid_points({"pnp_reproj_px": [5]}, SolverConfig(pnp_reproj_px=5.0))[0]) == "pnp_reproj_px=5.0"
     assert point_name({"max_rescale": 0.3}) == "max_rescale=0.3"
     with pytest.raises(ValueError, match="FIELD one of"):
         parse_grid(["max_rescael=0.2"])
@@ -54,9 +54,14 @@ def test_choice_takes_the_smallest_gap_then_the_best_grid_point():
         out["stereo_inliers"] = {"mean": {"gap_10deg5cm": gap_stereo, "table_mean": mean}}
         return out
     t = {"max_rescale=0.3": tables(10.0, 4.0, 20.0), "max_rescale=0.5": tables(12.0, 5.0, 22.0)}
-    assert choose(t, "max_rescale=0.3", "pnp_inliers") == ("stereo_inliers", "max_rescale=0.5")
+    assert choose(t, "max_rescale=0.3", "pnp_inliers", tolerance=0.0) == ("stereo_inliers", "max_rescale=0.5")
+    assert choose(t, "max_rescale=0.3", "pnp_inliers", tolerance=3.0) == ("stereo_inliers", "max_rescale=0.3")
     t["max_rescale=0.5"]["stereo_inliers"]["mean"]["table_mean"] = 20.0  # a tie keeps the default
-    assert choose(t, "max_rescale=0.3", "pnp_inliers") == ("stereo_inliers", "max_rescale=0.3")
+    assert choose(t, "max_rescale=0.3", "pnp_inliers", tolerance=0.0) == ("stereo_inliers", "max_rescale=0.3")
+    # within the tolerance, the point changing fewer defaults wins over a slightly better one
+    two = {p: tables(10.0, 4.0, m) for p, m in (("a=1,b=1", 20.0), ("a=2,b=1", 25.0), ("a=2,b=2", 25.5))}
+    assert choose(two, "a=1,b=1", "pnp_inliers", tolerance=1.0)[1] == "a=2,b=1"
+    assert choose(two, "a=1,b=1", "pnp_inliers", tolerance=0.1)[1] == "a=2,b=2"
 
 
 def test_scene_files_round_trip(tmp_path):
