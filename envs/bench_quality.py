@@ -192,9 +192,11 @@ def plot(summary: list[dict], path: Path) -> None:
 
 
 def write(result: dict, out: Path) -> None:
+    """`result` as JSON to `out`, and its plot beside it (when it has a sweep)."""
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1))
-    plot(result["summary"], out.with_suffix(".png"))
+    if result["summary"]:
+        plot(result["summary"], out.with_suffix(".png"))
 
 
 def print_summary(summary: list[dict]) -> None:

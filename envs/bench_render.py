@@ -51,6 +51,25 @@ def rgb_seconds(renderer: StereoRenderer, spec, spp: int) -> float:
     return time.perf_counter() - start
 
 
+OLD_DEFAULTS = dict(spp=16, ir_spp=8, denoise=False, sample_dark_lights=True)
+"""The RenderConfig defaults before issue 14 (for `--compare-old`)."""
+
+
+def observation_row(renderer: StereoRenderer, spec) -> dict:
+    """Seconds per stage of one full observation (stereo RGB, IR pair + matching, GT maps)."""
+    start = time.perf_counter()
+    t = renderer.render(spec).timings
+    denoise = 0.5 * t.get("denoise", 0.0)
+    return {"rgb_per_view": 0.5 * (t["rgb_left"] + t["rgb_right"]) + denoise,
+            "rgb_path_and_guides_per_view": 0.5 * (t["rgb_left"] + t["rgb_right"]), "denoise_per_view": denoise,
+            "ir_pair_and_matching": t["ir_render"] + t["ir_matching"], "ir_matching": t["ir_matching"],
+            "gt_maps_both_views": t["gt_maps"], "scene_load": t["load"], "total": time.perf_counter() - start}
+
+
+def mean_rows(rows: list[dict]) -> dict:
+    return {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=5)
@@ -64,10 +83,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quality-size", type=int, nargs=2, default=(320, 240))
     parser.add_argument("--reference-spp", type=int, default=1024)
     parser.add_argument("--spp-list", type=int, nargs="+", default=[4, 8, 16, 32, 64])
+    parser.add_argument("--full-size-spp", type=int, nargs="+", default=[4, 8],
+                        help="spp of the independent + OIDN candidates timed at full size against today's 16 spp")
+    parser.add_argument("--timing-only", action="store_true",
+                        help="with --quality: only the full-size time of today's 16 spp and --full-size-spp")
+    parser.add_argument("--timing-repeats", type=int, default=2, help="interleaved rounds of the full-size timing")
     parser.add_argument("--reference-cache", type=Path, default=Path("out/quality_reference"),
                         help="folder keeping the reference renders between runs")
     parser.add_argument("--ratio-size", type=int, nargs=2, default=(160, 120))
     parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--compare-old", action="store_true",
+                        help="also time the pre-issue-14 defaults (16 spp raw, 8 spp IR), interleaved per scene")
     parser.add_argument("--out", type=Path, default=Path("out/bench_render.json"))
     args = parser.parse_args(argv)
     if args.quality:
@@ -81,19 +107,16 @@ def main(argv: list[str] | None = None) -> None:
                           sampler=args.sampler, denoise=not args.no_denoise)
     renderer = StereoRenderer(config)
     renderer.render(specs[0])  # warm-up: kernel compilation, denoiser network
-    rows = []
+    old = None
+    if args.compare_old:
+        old = StereoRenderer(RenderConfig(width=args.width, height=args.height, **OLD_DEFAULTS))
+        old.render(specs[0])
+    rows, old_rows = [], []
     for spec in specs[1:]:
-        start = time.perf_counter()
-        out = renderer.render(spec)
-        t = out.timings
-        denoise = 0.5 * t.get("denoise", 0.0)
-        rows.append({"rgb_per_view": 0.5 * (t["rgb_left"] + t["rgb_right"]) + denoise,
-                     "rgb_path_and_guides_per_view": 0.5 * (t["rgb_left"] + t["rgb_right"]),
-                     "denoise_per_view": denoise,
-                     "ir_pair_and_matching": t["ir_render"] + t["ir_matching"], "ir_matching": t["ir_matching"],
-                     "gt_maps_both_views": t["gt_maps"], "scene_load": t["load"],
-                     "total": time.perf_counter() - start})
-    mean = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+        rows.append(observation_row(renderer, spec))
+        if old is not None:
+            old_rows.append(observation_row(old, spec))
+    mean = mean_rows(rows)
 
     w, h = args.ratio_size
     small = random_specs(1, args.seed, w, h)[0]
@@ -108,14 +131,18 @@ def main(argv: list[str] | None = None) -> None:
               "sampler": args.sampler, "denoise": config.denoise, "threads": dr.thread_count(),
               "load_average_1_5_15min": {"before": list(load_before), "after": list(os.getloadavg())},
               "scenes": args.scenes, "mean_seconds": mean, "per_scene": rows,
+              **({"old_defaults": {"config": OLD_DEFAULTS, "mean_seconds": mean_rows(old_rows), "per_scene": old_rows,
+                                   "total_ratio_new_over_old": mean["total"] / mean_rows(old_rows)["total"]}}
+                 if old_rows else {}),
               "rgb_time_ratio": {"size": [w, h], "seconds": ratio,
                                  "scalar_over_fast": ratio["scalar"] / ratio[renderer.backend]}}
     print(f"backend {renderer.backend}, {args.width}x{args.height}, {args.spp} spp RGB ({args.sampler}, "
           f"denoise {config.denoise}), {args.ir_spp} spp IR, {dr.thread_count()} threads, "
           f"mean of {args.scenes} scenes, "
           f"load average {load_before[0]:.2f} before, {os.getloadavg()[0]:.2f} after:")
+    old_mean = mean_rows(old_rows) if old_rows else {}
     for k, v in mean.items():
-        print(f"  {k:22} {v:6.2f} s")
+        print(f"  {k:30} {v:6.2f} s" + (f"   (old defaults, interleaved: {old_mean[k]:6.2f} s)" if old_mean else ""))
     print(f"  scalar / {renderer.backend} RGB time at {w}x{h}: {result['rgb_time_ratio']['scalar_over_fast']:.1f}x")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=1))
@@ -127,31 +154,38 @@ def quality_main(args: argparse.Namespace) -> None:
 
     load_before = os.getloadavg()
     w, h = args.quality_size
-    specs = random_specs(args.scenes, args.seed, w, h)
-    sweep = bench_quality.quality_sweep(specs, (w, h), args.spp_list, args.reference_spp, args.reference_cache)
-    bench_quality.print_summary(sweep["summary"])
+    sweep = {"backend": None, "rows": [], "summary": []}
+    if not args.timing_only:
+        specs = random_specs(args.scenes, args.seed, w, h)
+        sweep = bench_quality.quality_sweep(specs, (w, h), args.spp_list, args.reference_spp, args.reference_cache)
+        bench_quality.print_summary(sweep["summary"])
     full = random_specs(1, args.seed, args.width, args.height)[0]
     size = dict(width=args.width, height=args.height)
     today = RenderConfig(**size, spp=16, denoise=False, sample_dark_lights=True)
     candidates = [("today: independent 16 spp raw", today)]
-    for sampler in bench_quality.SAMPLERS:
-        candidates.append((f"{sampler} 4 spp + OIDN", RenderConfig(**size, spp=4, sampler=sampler)))
-    candidates.append(("independent 8 spp + OIDN", RenderConfig(**size, spp=8)))
-    for kind in bench_quality.DENOISE_GUIDES[1:]:
-        candidates.append((f"independent 4 spp + OIDN {kind} guides", RenderConfig(**size, spp=4, denoise_guides=kind)))
-    timing = bench_quality.full_size_timing(full, candidates)
-    base = timing[candidates[0][0]]["min"]
-    print(f"full-size {args.width}x{args.height} seconds per view (min of 2, interleaved), ratio to today:")
+    for spp in args.full_size_spp:
+        candidates.append((f"independent {spp} spp + OIDN", RenderConfig(**size, spp=spp)))
+    if not args.timing_only:
+        for sampler in bench_quality.SAMPLERS[1:]:
+            candidates.append((f"{sampler} 4 spp + OIDN", RenderConfig(**size, spp=4, sampler=sampler)))
+        for kind in bench_quality.DENOISE_GUIDES[1:]:
+            candidates.append((f"independent 4 spp + OIDN {kind} guides",
+                               RenderConfig(**size, spp=4, denoise_guides=kind)))
+    timing = bench_quality.full_size_timing(full, candidates, args.timing_repeats)
+    base = timing[candidates[0][0]]
+    print(f"full-size {args.width}x{args.height} seconds per view ({args.timing_repeats} interleaved rounds), "
+          "ratio to today (min / mean):")
     for label, t in timing.items():
-        t["ratio_to_today_min"] = t["min"] / base
-        print(f"  {label:34} {t['min']:6.3f} s  {t['ratio_to_today_min']:.2f}")
+        t["ratio_to_today_min"], t["ratio_to_today_mean"] = t["min"] / base["min"], t["mean"] / base["mean"]
+        print(f"  {label:46} {t['min']:6.3f} s  {t['ratio_to_today_min']:.2f} / {t['ratio_to_today_mean']:.2f}")
     out = args.out if args.out != Path("out/bench_render.json") else Path("out/bench_quality.json")
-    result = {"backend": sweep.pop("backend"), "threads": dr.thread_count(),
+    result = {"backend": sweep.pop("backend") or StereoRenderer(RenderConfig(width=16, height=16)).backend,
+              "threads": dr.thread_count(), "timing_repeats": args.timing_repeats,
               "quality_size": [w, h], "reference_spp": args.reference_spp, "scenes": args.scenes, "seed": args.seed,
               "load_average_1_5_15min": {"before": list(load_before), "after": list(os.getloadavg())},
               "full_size": [args.width, args.height], "full_size_seconds_per_view": timing, **sweep}
     bench_quality.write(result, out)
-    print(f"wrote {out} and {out.with_suffix('.png')}")
+    print(f"wrote {out}" + ("" if args.timing_only else f" and {out.with_suffix('.png')}"))
 
 
 if __name__ == "__main__":

@@ -41,8 +41,10 @@ class RenderConfig:
     """Samples per pixel for the RGB views. 4 + OIDN: glass pixels ~6 dB cleaner than the old
     16 spp raw in about a third to a half of its time (results/bench_quality.json); above 4 spp
     the denoised glass PSNR rises only slowly (8 spp: +0.7 dB for ~1.5x the time)."""
-    ir_spp: int = 8
-    """Samples per pixel for the IR views."""
+    ir_spp: int = 4
+    """Samples per pixel for the IR views. 4 halves the IR time of 8 and the sensor still fails on
+    glass as before (results/sensor_study.json: glass 57.4 % missing / 94.3 % wrong, was 59.5 /
+    92.9 at 8 spp before issue 14; opaque twin 5.3 / 4.8, was 4.6 / 4.4; table unchanged)."""
     denoise: bool = True
     """Denoise the RGB views with Intel Open Image Denoise (IR views stay raw)."""
     denoise_guides: str = "none"
