@@ -163,13 +163,14 @@ def full_size_timing(spec, candidates: list[tuple[str, RenderConfig]], repeats: 
 
 
 def plot(summary: list[dict], path: Path) -> None:
-    """Glass and whole-image PSNR against seconds per view, one line per label."""
+    """Glass and whole-image PSNR against seconds per view, and glass PSNR against samples per
+    pixel (free of the machine's load, which the seconds carry), one line per label."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    fig, axes = plt.subplots(1, 3, figsize=(18, 4.8))
     labels = list(dict.fromkeys(s["label"] for s in summary))
     for ax, key, title in ((axes[0], "psnr_glass", "glass pixels"), (axes[1], "psnr_all", "whole image")):
         for label in labels:
@@ -185,6 +186,16 @@ def plot(summary: list[dict], path: Path) -> None:
         ax.set_ylabel("PSNR (dB) vs reference")
         ax.set_title(f"RGB view quality: {title}")
         ax.grid(True, alpha=0.3)
+    for label in labels:
+        pts = sorted((s for s in summary if s["label"] == label), key=lambda s: s["effective_spp"])
+        style = dict(marker="*", markersize=14, linestyle="none", color="k") if label == "today" else \
+            dict(marker="o", linestyle="--" if "raw" in label else "-")
+        axes[2].plot([p["effective_spp"] for p in pts], [p["psnr_glass"] for p in pts], label=label, **style)
+    axes[2].set_xscale("log", base=2)
+    axes[2].set_xlabel("samples per pixel (as the sampler takes them)")
+    axes[2].set_ylabel("glass PSNR (dB) vs reference")
+    axes[2].set_title("glass pixels against spp")
+    axes[2].grid(True, alpha=0.3)
     axes[0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

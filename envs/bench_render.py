@@ -1,6 +1,6 @@
 """Speed of the renderer per stage, and the llvm / scalar ratio; with `--quality`, view quality.
 
-    python -m envs.bench_render [--scenes 5] [--width 640 --height 480] [--spp 16] [--out FILE.json]
+    python -m envs.bench_render [--scenes 5] [--width 640 --height 480] [--spp 4] [--compare-old] [--out FILE.json]
     python -m envs.bench_render --quality [--scenes 3] [--out results/bench_quality.json]
 
 Renders `--scenes` random physics-settled scenes (after one warm-up scene that compiles the
