@@ -1,4 +1,4 @@
-"""Scenes, PyBullet world, Mitsuba rendering, sensors and the gymnasium environment.
+"""Scenes, Mitsuba rendering, sensors and the gymnasium environment (the PyBullet world is `physics`).
 
     import gymnasium as gym
     env = gym.make("envs:TransparentGrasp-v0", image_size=[320, 240])

@@ -24,7 +24,7 @@ import numpy as np
 from envs import bench_quality
 from envs.camera import Intrinsics
 from envs.mitsuba_scene import RenderConfig
-from envs.physics import PhysicsWorld
+from physics.world import PhysicsWorld
 from envs.renderer import StereoRenderer
 from envs.scene_sampler import SceneSampling, compose_scene, sample_assets
 

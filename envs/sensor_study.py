@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from envs.camera import Intrinsics
 from envs.mitsuba_scene import RenderConfig
-from envs.physics import PhysicsWorld
+from physics.world import PhysicsWorld
 from envs.render_settings import render_settings
 from envs.renderer import StereoRenderer
 from envs.scene_sampler import SceneSampling, compose_scene, sample_assets

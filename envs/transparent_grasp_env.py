@@ -13,7 +13,7 @@ from envs.camera import Intrinsics
 from envs.detection import perturb_masks, remap_slots
 from envs.env_arguments import RENDER_BACKENDS, check_env_arguments, flag, integer
 from envs.mitsuba_scene import RenderConfig
-from envs.physics import PhysicsWorld
+from physics.world import PhysicsWorld
 from envs.renderer import RenderOutput, StereoRenderer
 from envs.scene import SceneSpec
 from envs.scene_sampler import SceneSampling, compose_scene, sample_assets

@@ -1,6 +1,6 @@
 """The floating parallel-jaw gripper, grasp execution and grasp planning from pose estimates.
 
-    from envs.physics import PhysicsWorld
+    from physics.world import PhysicsWorld
     from grasping import GraspExecutor, plan_grasps, grasp_to_action
 
     world = PhysicsWorld()

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs.physics_transforms import pose_from_pos_quat, pos_quat_from_pose
+from physics.transforms import pose_from_pos_quat, pos_quat_from_pose
 from grasping.config import MAX_OPENING, Workspace
 
 ACTION_SIZE = 8

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from envs.physics import PhysicsWorld
+from physics.world import PhysicsWorld
 from grasping.action import in_workspace, parse_action
 from grasping.config import ExecutionConfig, GripperConfig, Workspace
 from grasping.gripper import Gripper

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 
-from envs.physics_transforms import pose_from_pos_quat, pos_quat_from_pose
+from physics.transforms import pose_from_pos_quat, pos_quat_from_pose
 from grasping.config import GripperConfig
 
 FINGER_A, FINGER_B = 0, 1

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs.physics_transforms import rotation_about
+from physics.transforms import rotation_about
 from grasping.config import ShakeConfig
 
 WORLD_UP = np.array([0.0, 0.0, 1.0])

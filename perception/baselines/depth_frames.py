@@ -78,7 +78,7 @@ class FrameWorker:
 
     def __init__(self, config: FrameConfig, backend: str | None = None):
         from envs.mitsuba_scene import RenderConfig
-        from envs.physics import PhysicsWorld
+        from physics.world import PhysicsWorld
         from envs.renderer import StereoRenderer
 
         self.config = config

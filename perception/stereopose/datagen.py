@@ -151,7 +151,7 @@ class SceneWorker:
 
     def __init__(self, config: DatagenConfig, backend: str | None = None):
         from envs.mitsuba_scene import RenderConfig
-        from envs.physics import PhysicsWorld
+        from physics.world import PhysicsWorld
         from envs.renderer import StereoRenderer
 
         self.config = config

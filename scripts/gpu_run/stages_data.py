@@ -62,7 +62,7 @@ def warm_collision(plan: RunPlan, deadline: float) -> dict:
 def sample_specs(plan: RunPlan, n: int, seed: int) -> list:
     """`n` physics-settled random test-split scenes at the plan's image size."""
     from envs.camera import Intrinsics
-    from envs.physics import PhysicsWorld
+    from physics.world import PhysicsWorld
     from envs.scene_sampler import SceneSampling, compose_scene, sample_assets
 
     sampling = SceneSampling(categories=plan.categories, split="test", num_objects=plan.num_objects,

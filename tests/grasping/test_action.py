@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from envs.physics_transforms import make_pose, rotation_about
+from physics.transforms import make_pose, rotation_about
 from grasping.action import make_action, parse_action
 
 GOOD = np.array([0.0, 0.0, 0.05, 0.0, 0.0, 0.0, 1.0, 0.04])

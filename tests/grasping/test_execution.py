@@ -4,9 +4,9 @@ import pybullet as p
 import pytest
 
 from assets import make_asset
-from envs.physics import PhysicsWorld
-from envs.physics_placement import Y_UP
-from envs.physics_transforms import invert, make_pose, rotation_about
+from physics.world import PhysicsWorld
+from physics.placement import Y_UP
+from physics.transforms import invert, make_pose, rotation_about
 from grasping.action import make_action
 from grasping.execution import FAILURE_REASONS, GraspExecutor, execute_grasp
 from grasping.planner import grasp_to_action, plan_grasps

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from envs.physics_placement import Y_ALONG_X, Y_UP
-from envs.physics_transforms import invert, make_pose, rotation_about
+from physics.placement import Y_ALONG_X, Y_UP
+from physics.transforms import invert, make_pose, rotation_about
 from grasping.action import parse_action
 from grasping.filters import FilterConfig, rejection
 from grasping.geometry import gripper_boxes

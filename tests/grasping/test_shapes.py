@@ -1,8 +1,8 @@
 """Obstacle shapes and the box-versus-polytope separating-axis test (pure)."""
 import numpy as np
 
-from envs.physics_placement import Y_UP
-from envs.physics_transforms import make_pose, rotation_about
+from physics.placement import Y_UP
+from physics.transforms import make_pose, rotation_about
 from grasping.shapes import box_polytope, boxes_hit_polytope, object_polytope, prism_polytope
 
 

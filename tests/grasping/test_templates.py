@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from envs.physics_placement import Y_UP
-from envs.physics_transforms import make_pose, rotation_about
+from physics.placement import Y_UP
+from physics.transforms import make_pose, rotation_about
 from grasping.config import MAX_OPENING, GripperConfig
 from grasping.geometry import gripper_boxes
 from grasping.templates import TemplateConfig, category_templates

@@ -20,8 +20,8 @@ import pybullet as p
 from scipy.spatial import ConvexHull
 
 from assets import GlassAsset, collision_mesh
-from envs.physics_config import PhysicsConfig
-from envs.physics_transforms import pose_from_pos_quat, pos_quat_from_pose
+from physics.config import PhysicsConfig
+from physics.transforms import pose_from_pos_quat, pos_quat_from_pose
 
 
 @dataclass(frozen=True)

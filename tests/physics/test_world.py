@@ -4,9 +4,9 @@ import pybullet as p
 import pytest
 
 from assets import make_asset
-from envs.physics import PhysicsWorld
-from envs.physics_placement import Y_UP
-from envs.physics_transforms import make_pose, rotation_about
+from physics.world import PhysicsWorld
+from physics.placement import Y_UP
+from physics.transforms import make_pose, rotation_about
 
 CUP, BOTTLE, MUG = ("cup", "test", 0), ("bottle", "test", 0), ("mug", "test", 0)
 

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from envs.physics_config import DropConfig
-from envs.physics_placement import footprint, polygons_overlap, sample_drop_poses, sample_orientation
+from physics.config import DropConfig
+from physics.placement import footprint, polygons_overlap, sample_drop_poses, sample_orientation
 
 SQUARE = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
 # A tall cylinder-ish hull: axis along canonical y, radius 3 cm, height 20 cm.

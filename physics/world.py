@@ -28,11 +28,11 @@ import numpy as np
 import pybullet as p
 
 from assets import GlassAsset
-from envs.physics_bodies import (canonical_pose, create_object_body, create_table, lowest_point,
+from physics.bodies import (canonical_pose, create_object_body, create_table, lowest_point,
                                  mass_properties, set_canonical_pose)
-from envs.physics_config import DropConfig, PhysicsConfig, SettleConfig
-from envs.physics_placement import sample_drop_poses
-from envs.physics_transforms import pos_quat_from_pose
+from physics.config import DropConfig, PhysicsConfig, SettleConfig
+from physics.placement import sample_drop_poses
+from physics.transforms import pos_quat_from_pose
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from envs.physics_config import DropConfig
-from envs.physics_transforms import make_pose, rotation_about
+from physics.config import DropConfig
+from physics.transforms import make_pose, rotation_about
 
 Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 """Rotation taking the canonical y axis to world +z (a standing object)."""
