@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from eval.rotation import rot_y
+from physics.transforms import rot_y
 
 SYMMETRY_STEPS = 20
 """The NOCS protocol's number of rotations about y tried for symmetric objects."""

@@ -62,10 +62,3 @@ def translation_error_cm(t_gt, t_pred) -> np.ndarray:
     return 100.0 * np.linalg.norm(np.asarray(t_gt, float) - np.asarray(t_pred, float), axis=-1)
 
 
-def rot_y(theta) -> np.ndarray:
-    """Rotation(s) about the y axis by `theta` radians: (3, 3) or (..., 3, 3)."""
-    theta = np.asarray(theta, float)
-    c, s = np.cos(theta), np.sin(theta)
-    R = np.zeros(theta.shape + (3, 3))
-    R[..., 0, 0], R[..., 0, 2], R[..., 1, 1], R[..., 2, 0], R[..., 2, 2] = c, s, 1.0, -s, c
-    return R

@@ -16,7 +16,7 @@ import numpy as np
 
 from assets.categories import CATEGORIES
 from eval.records import RecordWriter
-from eval.rotation import rot_y
+from physics.transforms import rot_y
 
 SIZES = {"bottle": ((0.06, 0.09), (0.18, 0.30)), "cup": ((0.07, 0.10), (0.08, 0.12)),
          "mug": ((0.08, 0.11), (0.08, 0.11))}

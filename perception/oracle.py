@@ -4,18 +4,12 @@ from __future__ import annotations
 import numpy as np
 
 from perception.api import Observation, PoseEstimate, PoseEstimator
+from physics.transforms import rotation_about
 
 NOISE_SHORTFALL = 1e-7
 """Relative amount by which the drawn noise stays under its named size: `oracle_5mm_5deg` is off by
 5·(1 − 1e-7) mm and degrees, strictly inside a 5 mm / 5° threshold by far more than rounding
 error (~1e-14°) or the scorer's 1e-9 comparison tolerance, and equal to the name to 7 digits."""
-
-
-def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
-    """(3, 3) rotation by `angle` (rad) about the unit vector `axis` (Rodrigues)."""
-    axis = np.asarray(axis, float) / np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
 
 
 class OracleEstimator(PoseEstimator):

@@ -37,6 +37,15 @@ def rotation_about(axis, angle: float) -> np.ndarray:
     return Rotation.from_rotvec(axis / np.linalg.norm(axis) * angle).as_matrix()
 
 
+def rot_y(theta) -> np.ndarray:
+    """Rotation(s) about the y axis by `theta` radians: (3, 3) or (..., 3, 3)."""
+    theta = np.asarray(theta, float)
+    c, s = np.cos(theta), np.sin(theta)
+    R = np.zeros(theta.shape + (3, 3))
+    R[..., 0, 0], R[..., 0, 2], R[..., 1, 1], R[..., 2, 0], R[..., 2, 2] = c, s, 1.0, -s, c
+    return R
+
+
 def make_pose(R: np.ndarray, t) -> np.ndarray:
     """(4, 4) from a rotation (3, 3) and a translation (3,)."""
     T = np.eye(4)

@@ -23,11 +23,12 @@ from assets import CATEGORIES, SYMMETRIC, model_points_nocs
 from envs.camera import Intrinsics
 from envs.gt_maps import truth_at_pixels, view_truth
 from envs.renderer import exposure_gain
-from envs.textures import linear_to_srgb8
 from envs.scene_sampler import compose_scene, sample_assets
+from envs.textures import linear_to_srgb8
 from perception.crops import crop_image, stereo_boxes
 from perception.stereopose.shards import NOCS_DIVISOR
 from perception.training.scenes import SceneShardConfig
+from physics.transforms import rot_y
 
 
 @dataclass(frozen=True)
@@ -42,11 +43,6 @@ class DatagenConfig(SceneShardConfig):
     """Range of the crop side over the object's extent (augmentation; the estimator uses 1.25)."""
     shift: float = 0.06
     """Largest crop-centre shift, as a fraction of the side."""
-
-
-def rotation_y(theta: float) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def canonical_yaw(R: np.ndarray, t: np.ndarray) -> float:
@@ -122,7 +118,7 @@ def object_samples(renderer, spec, scene_index: int, config: DatagenConfig, rng:
         obj = spec.objects[k]
         T_co = T_cw @ obj.T_world_object
         R, t = T_co[:3, :3], T_co[:3, 3]
-        R_y = rotation_y(canonical_yaw(R, t)) if SYMMETRIC[obj.asset.category] else np.eye(3)
+        R_y = rot_y(canonical_yaw(R, t)) if SYMMETRIC[obj.asset.category] else np.eye(3)
         sample = {"R": (R @ R_y).astype(np.float32), "t": t.astype(np.float32)}
         for side, box, T_wc in (("left", boxes[0], rig.T_world_left), ("right", boxes[1], rig.T_world_right)):
             truth = truth_at_pixels(renderer.caster, spec.objects, K, T_wc, box.pixel_centres(S))
@@ -151,8 +147,8 @@ class SceneWorker:
 
     def __init__(self, config: DatagenConfig, backend: str | None = None):
         from envs.mitsuba_scene import RenderConfig
-        from physics.world import PhysicsWorld
         from envs.renderer import StereoRenderer
+        from physics.world import PhysicsWorld
 
         self.config = config
         self.world = PhysicsWorld()

@@ -15,11 +15,24 @@ from dataclasses import replace
 import numpy as np
 
 from assets import SYMMETRIC, make_asset, model_points_nocs
-from perception.stereopose.datagen import canonical_yaw, rotate_nocs, rotation_y
-from perception.stereopose.diagnose_stats import (best_fit_yaw, body_axis_nocs, channel_mae, handle_camera_angle_deg,
-                                                  handle_direction, rotate_xz, spread_ratio_xz, xz_about)
+from perception.stereopose.datagen import canonical_yaw, rotate_nocs
+from perception.stereopose.diagnose_stats import (
+    best_fit_yaw,
+    body_axis_nocs,
+    channel_mae,
+    handle_camera_angle_deg,
+    handle_direction,
+    rotate_xz,
+    spread_ratio_xz,
+    xz_about,
+)
 from perception.stereopose.solver import solve
-from perception.stereopose.solver_types import PoseSolution, SolverConfig, StereoCorrespondences
+from perception.stereopose.solver_types import (
+    PoseSolution,
+    SolverConfig,
+    StereoCorrespondences,
+)
+from physics.transforms import rot_y
 
 VIEWS, SURFACES = ("left", "right"), ("front", "back")
 BODY_MARGIN = 1.02
@@ -84,7 +97,7 @@ def diagnose_object(data: StereoCorrespondences, o: dict, maps: dict, config: So
     """Every per-object figure of the diagnosis; `data` is the estimator's solver input (back maps included)."""
     category, slot = o["category"], o["slot"]
     symmetric = SYMMETRIC[category] or not o["handle_visible"]
-    R_y = rotation_y(canonical_yaw(o["R"], o["t"])) if SYMMETRIC[category] else np.eye(3)
+    R_y = rot_y(canonical_yaw(o["R"], o["t"])) if SYMMETRIC[category] else np.eye(3)
     axis, radius = object_axis(category, o["instance"])
     pred, true, raw, pixels, valid = {}, {}, {}, {}, {}
     for view in VIEWS:

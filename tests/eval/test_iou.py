@@ -3,8 +3,14 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import eval.iou as iou_mod
-from eval.iou import aabb_iou, distinct_symmetry_steps, iou_3d, iou_oriented, oriented_iou
-from eval.rotation import rot_y
+from eval.iou import (
+    aabb_iou,
+    distinct_symmetry_steps,
+    iou_3d,
+    iou_oriented,
+    oriented_iou,
+)
+from physics.transforms import rot_y
 
 I3 = np.eye(3)
 

@@ -3,7 +3,14 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from eval.iou import iou_3d, iou_oriented
-from eval.rotation import geodesic_deg, is_symmetric, rot_y, rotation_error_deg, translation_error_cm, y_axis_angle_deg
+from eval.rotation import (
+    geodesic_deg,
+    is_symmetric,
+    rotation_error_deg,
+    translation_error_cm,
+    y_axis_angle_deg,
+)
+from physics.transforms import rot_y
 
 
 def test_geodesic_of_known_rotations():

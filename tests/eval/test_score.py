@@ -6,9 +6,17 @@ import numpy as np
 import pytest
 
 from eval.records import RecordWriter, jsonable, make_record, read_records
-from eval.rotation import rot_y
 from eval.sample_records import synthesise, write_sample
-from eval.score import AP_COLUMNS, COLUMNS, PROTOCOLS, SPLITS, evaluate, main, score_records
+from eval.score import (
+    AP_COLUMNS,
+    COLUMNS,
+    PROTOCOLS,
+    SPLITS,
+    evaluate,
+    main,
+    score_records,
+)
+from physics.transforms import rot_y
 
 EXT = {"bottle": [0.07, 0.22, 0.07], "mug": [0.12, 0.10, 0.09]}
 

@@ -1,8 +1,15 @@
 import numpy as np
 import pytest
 
-from perception import Observation, PoseEstimate, PoseEstimator, list_estimators, make_estimator
-from perception.oracle import OracleEstimator, rotation_about
+from perception import (
+    Observation,
+    PoseEstimate,
+    PoseEstimator,
+    list_estimators,
+    make_estimator,
+)
+from perception.oracle import OracleEstimator
+from physics.transforms import rotation_about
 
 
 def _obs(h=8, w=10):

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from perception.stereopose.datagen import rotation_y
+from physics.transforms import rot_y as rotation_y
 from perception.stereopose.pose_score import (SCORES, pose_score, triangulation_inlier_ratio,
                                               view_inlier_ratio)
 from perception.stereopose.solver import solve

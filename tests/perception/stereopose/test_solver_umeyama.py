@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from perception.oracle import rotation_about
+from physics.transforms import rotation_about
 from perception.stereopose.solver_geometry import (depth_rescale_factor, robust_scale, shape_extents,
                                                    spread_ratio, triangulate_rectified, trimmed_mean)
 from perception.stereopose.solver_matching import match_views, mutual_nearest
