@@ -11,7 +11,7 @@ import dataclasses
 import json
 from pathlib import Path
 
-from assets.atomic import atomic_write_text
+from common.atomic import atomic_write_text
 from eval.bench_config import BenchmarkConfig
 from eval.records import RecordWriter, drop_incomplete_tail
 

@@ -5,24 +5,17 @@ number of workers (apart from latencies).
 """
 from __future__ import annotations
 
-import multiprocessing as mp
-import os
 from typing import Iterator
 
+from common.workers import ordered_map
 from eval.bench_config import BenchmarkConfig
 from eval.bench_scene import SceneResult, SceneRunner
 
 _runner: SceneRunner | None = None
 
 
-def _init(config: BenchmarkConfig, threads: int) -> None:
+def _init(config: BenchmarkConfig) -> None:
     global _runner
-    os.environ.setdefault("OMP_NUM_THREADS", str(threads))
-    import drjit
-    import torch
-
-    drjit.set_thread_count(threads)
-    torch.set_num_threads(threads)
     _runner = SceneRunner(config)
 
 
@@ -31,7 +24,7 @@ def _run(index: int) -> SceneResult:
 
 
 def run_local(config: BenchmarkConfig, indices: list[int], workers: int) -> Iterator[SceneResult]:
-    """Scenes in this process (workers <= 1) or in `workers` spawned processes."""
+    """Scenes in this process (workers <= 1) or in `workers` spawned processes (`common.workers`)."""
     if not indices:
         return
     if workers <= 1:
@@ -42,9 +35,8 @@ def run_local(config: BenchmarkConfig, indices: list[int], workers: int) -> Iter
         finally:
             runner.close()
         return
-    threads = max(1, (os.cpu_count() or 1) // workers)
-    with mp.get_context("spawn").Pool(workers, initializer=_init, initargs=(config, threads)) as pool:
-        yield from pool.imap(_run, indices)
+    yield from ordered_map(_run, indices, workers, initializer=_init, initargs=(config,),
+                           libraries=("drjit", "torch"))
 
 
 def run_ray(config: BenchmarkConfig, indices: list[int], address: str | None, workers: int) -> Iterator[SceneResult]:

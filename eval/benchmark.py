@@ -26,7 +26,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from assets.atomic import atomic_write_text
+from common.atomic import atomic_write_text
 from eval.bench_config import DEFAULT_ESTIMATORS, BenchmarkConfig, scene_id
 from eval.bench_scene import make_estimators
 from eval.bench_store import RecordStore

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from assets import CATEGORIES
-from assets.atomic import atomic_write_text
+from common.atomic import atomic_write_text
 from eval.bench_config import BenchmarkConfig
 from eval.benchmark import reported_scenes, run
 from eval.records import read_records

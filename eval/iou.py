@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from common.workers import ordered_map
 from physics.transforms import rot_y
 
 SYMMETRY_STEPS = 20
@@ -205,6 +206,11 @@ def iou_3d(R_gt, t_gt, e_gt, R_pred, t_pred, e_pred, symmetric=False, steps: int
     return _symmetric_max(aabb_iou, R_gt, t_gt, e_gt, R_pred, t_pred, e_pred, symmetric, steps)
 
 
+def _oriented_part(args: tuple) -> np.ndarray:
+    """`_symmetric_max` of `oriented_iou` over one part of a batch (a worker's job)."""
+    return _symmetric_max(oriented_iou, *args)
+
+
 def iou_oriented(R_gt, t_gt, e_gt, R_pred, t_pred, e_pred, symmetric=False, steps: int = SYMMETRY_STEPS,
                  workers: int = 1) -> np.ndarray:
     """`oIoU`: exact oriented-box IoU, maximised over `steps` rotations about y where `symmetric`.
@@ -217,13 +223,8 @@ def iou_oriented(R_gt, t_gt, e_gt, R_pred, t_pred, e_pred, symmetric=False, step
     if workers <= 1 or cost.sum() < PARALLEL_MIN_PAIRS:
         out = _symmetric_max(oriented_iou, *arrs, sym, steps)
     else:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
         # contiguous parts of about equal cost (a symmetric record costs one pair per rotation)
         bounds = np.searchsorted(np.cumsum(cost), np.linspace(0, cost.sum(), workers + 1)[1:-1])
-        parts = np.split(np.arange(len(sym)), bounds)
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            jobs = [pool.submit(_symmetric_max, oriented_iou, *(a[p] for a in arrs), sym[p], steps) for p in parts]
-            out = np.concatenate([j.result() for j in jobs])
+        parts = [(*(a[p] for a in arrs), sym[p], steps) for p in np.split(np.arange(len(sym)), bounds)]
+        out = np.concatenate(list(ordered_map(_oriented_part, parts, workers)))
     return out[0] if single else out

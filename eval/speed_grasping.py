@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from assets import CATEGORIES, DEFAULT_COUNTS, collision_mesh, make_asset
-from assets.atomic import atomic_write_text
+from common.atomic import atomic_write_text
 from envs.transparent_grasp_env import TransparentGraspEnv
 from grasping.planner import grasp_to_action, plan_grasps
 from perception import Observation

@@ -19,7 +19,7 @@ from typing import Callable, TypeVar
 import torch
 from torch import nn
 
-from assets.atomic import atomic_write, atomic_write_text
+from common.atomic import atomic_write, atomic_write_text
 from perception.api import CheckpointError
 from perception.training.config import config_from_json, config_to_json
 from perception.training.export import unpack_state_dict

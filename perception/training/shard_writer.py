@@ -13,8 +13,6 @@ and gives the same data; the manifest lists every finished shard after each one.
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +21,8 @@ from typing import Callable, Protocol
 import numpy as np
 from tqdm import tqdm
 
-from assets.atomic import atomic_write, atomic_write_text
+from common.atomic import atomic_write, atomic_write_text
+from common.workers import ordered_map
 
 MANIFEST_FILE = "manifest.json"
 
@@ -83,34 +82,15 @@ _worker: tuple[ShardWorker, Callable[[ShardWorker, int], list[dict]]] | None = N
 """This process's worker and its records function."""
 
 
-def _init(job: ShardJob, threads: int) -> None:
-    """Per process: the Dr.Jit thread count (the cores shared among the workers), then the worker."""
+def _init(job: ShardJob) -> None:
+    """Per process: the job's worker."""
     global _worker
-    import drjit
-
-    drjit.set_thread_count(threads)
     _worker = (job.make_worker(), job.records)
 
 
 def _run(index: int) -> tuple[int, list[dict]]:
     worker, records = _worker
     return index, records(worker, index)
-
-
-class _Inline:
-    """A single-process stand-in for a Pool (same initialiser, same order)."""
-
-    def __init__(self, job: ShardJob, threads: int):
-        _init(job, threads)
-
-    def imap(self, fn, items):
-        return map(fn, items)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        _worker[0].close()
 
 
 def _finished_shards(job: ShardJob) -> tuple[dict[int, int], list[int]]:
@@ -134,21 +114,18 @@ def write_shards(job: ShardJob, workers: int = 1, progress: bool = True) -> dict
     job.out.mkdir(parents=True, exist_ok=True)
     counts, todo = _finished_shards(job)
     pending: dict[int, dict[int, list[dict]]] = {}
-    threads = max(1, (os.cpu_count() or 1) // max(workers, 1))
     start = time.perf_counter()
     bar = tqdm(total=len(todo), desc=job.desc, unit=job.unit, disable=not progress)
-    pool = (mp.get_context("spawn").Pool(workers, initializer=_init, initargs=(job, threads))
-            if workers > 1 else _Inline(job, threads))
-    with pool:
-        for index, records in pool.imap(_run, todo):
-            k = index // job.per_shard
-            pending.setdefault(k, {})[index] = records
-            bar.update(1)
-            bar.set_postfix(records=sum(counts.values()) + sum(len(r) for p in pending.values() for r in p.values()))
-            if len(pending[k]) == min((k + 1) * job.per_shard, job.items) - k * job.per_shard:
-                done = pending.pop(k)
-                counts[k] = job.write_shard(job.out / shard_name(k), [r for i in sorted(done) for r in done[i]])
-                write_manifest(job, counts)
+    for index, records in ordered_map(_run, todo, workers, initializer=_init, initargs=(job,),
+                                      libraries=("drjit",)):
+        k = index // job.per_shard
+        pending.setdefault(k, {})[index] = records
+        bar.update(1)
+        bar.set_postfix(records=sum(counts.values()) + sum(len(r) for p in pending.values() for r in p.values()))
+        if len(pending[k]) == min((k + 1) * job.per_shard, job.items) - k * job.per_shard:
+            done = pending.pop(k)
+            counts[k] = job.write_shard(job.out / shard_name(k), [r for i in sorted(done) for r in done[i]])
+            write_manifest(job, counts)
     bar.close()
     manifest = write_manifest(job, counts)
     manifest["seconds"] = time.perf_counter() - start

@@ -5,13 +5,13 @@ the stage reports (written to OUT/stages/NAME.json by `scripts.gpu_run.stage`).
 """
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
 import time
 import warnings
 
 import numpy as np
 
+from common.workers import ordered_map
 from scripts.gpu_run.plan import RunPlan
 
 
@@ -50,11 +50,7 @@ def warm_collision(plan: RunPlan, deadline: float) -> dict:
     start = time.perf_counter()
     workers = 1 if plan.datagen_workers == 1 else max(1, min(os.cpu_count() or 1, len(items)))
     hits = 0
-    if workers == 1:
-        hits = sum(_decompose(item) for item in items)
-    else:
-        with mp.get_context("spawn").Pool(workers) as pool:
-            hits = sum(pool.imap_unordered(_decompose, items))
+    hits = sum(ordered_map(_decompose, items, workers))
     return {"instances": len(items), "cache_hits": int(hits), "workers": workers,
             "seconds": time.perf_counter() - start}
 

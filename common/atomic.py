@@ -1,6 +1,6 @@
 """Atomic file writes: a reader (or a run killed mid-write) never sees a partial file.
 
-Lives in `assets`, the bottom layer, so every package can use the one helper.
+Lives in `common`, below every other package, so all of them use the one helper.
 """
 from __future__ import annotations
 
