@@ -1,7 +1,7 @@
 """The paper's rivals as real estimators (issue 8), trained on the same simulated data.
 
 Depth completion in the manner of TransCG's DFNet (`depth_data`, `dfnet`, `train_dfnet`,
-`depth_eval`), an SPD-style RGB-D category-level estimator on completed / raw / ground-truth
+`eval.depth_table` for Table II), an SPD-style RGB-D category-level estimator on completed / raw / ground-truth
 depth (`spd_model`, `train_spd`, `spd_estimator` (with `perception.similarity`): `spd_completed`, `spd_raw`,
 `spd_gtdepth`), and a KeyPose-style stereo keypoint estimator (`keypoints`, `keypose_model`,
 `train_keypose`, `keypose_estimator`: `keypose`). Checkpoints live in `assets/checkpoints/<name>/`
@@ -11,7 +11,7 @@ depth (`spd_model`, `train_spd`, `spd_estimator` (with `perception.similarity`):
     python -m perception.baselines.depth_data --split test --scenes 200 --out data/depth_test --workers 2 --seed 1
     python -m perception.baselines.train_dfnet --config cpu --data data/depth_train --val-data data/depth_test \
         --out assets/checkpoints/dfnet --threads 1
-    python -m perception.baselines.depth_eval --data data/depth_test --out assets/checkpoints/dfnet/table2.json
+    python -m eval.depth_table --data data/depth_test --out assets/checkpoints/dfnet/table2.json
     python -m perception.baselines.train_spd --config cpu --data data/stereopose_train --out assets/checkpoints/spd \
         --threads 1
     python -m perception.baselines.train_keypose --config cpu --data data/stereopose_train \

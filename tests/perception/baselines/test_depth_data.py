@@ -96,7 +96,7 @@ def test_crop_window_stays_inside_and_refuses_oversized_crops():
 
 def test_table_two_evaluation_matches_the_metrics_module(depth_frames, tiny_checkpoints, tmp_path):
     from perception.baselines.depth_completion import DepthCompleter
-    from perception.baselines.depth_eval import evaluate_depth, format_table, main
+    from eval.depth_table import evaluate_depth, format_table, main
 
     result = evaluate_depth(depth_frames, DepthCompleter(tiny_checkpoints["dfnet"], "cpu"), progress=False)
     assert result["frames"] == 3

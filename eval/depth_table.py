@@ -1,6 +1,6 @@
 """The paper's Table II for our sensor: depth error on object pixels, raw vs DFNet-completed.
 
-    python -m perception.baselines.depth_eval --data data/depth_test \
+    python -m eval.depth_table --data data/depth_test \
         [--checkpoint assets/checkpoints/dfnet] [--out out/depth_eval.json] [--max-frames N]
 
 Per category (pixels of that category's objects pooled over all test frames) and overall:
@@ -83,7 +83,7 @@ def format_table(result: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    p = argparse.ArgumentParser(prog="python -m perception.baselines.depth_eval", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m eval.depth_table", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", type=Path, required=True, help="test-split depth shard directory")
     p.add_argument("--checkpoint", type=Path, default=DFNET_CHECKPOINT)
