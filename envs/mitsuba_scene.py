@@ -39,7 +39,7 @@ class RenderConfig:
     height: int = 480
     spp: int = 4
     """Samples per pixel for the RGB views. 4 + OIDN: glass pixels ~6 dB cleaner than the old
-    16 spp raw in about a third to a half of its time (results/bench_quality.json); above 4 spp
+    16 spp raw in about a third to a half of its time (results/render_quality.json); above 4 spp
     the denoised glass PSNR rises only slowly (8 spp: +0.7 dB for ~1.5x the time)."""
     ir_spp: int = 4
     """Samples per pixel for the IR views. 4 halves the IR time of 8 and the sensor still fails on
@@ -49,7 +49,7 @@ class RenderConfig:
     """Denoise the RGB views with Intel Open Image Denoise (IR views stay raw)."""
     denoise_guides: str = "none"
     """Auxiliary images fed to the denoiser, one of DENOISE_GUIDES. "none" measured best on glass
-    pixels and cheapest (results/bench_quality.json): first-hit guides have albedo 0 on glass,
+    pixels and cheapest (results/render_quality.json): first-hit guides have albedo 0 on glass,
     and through-glass guides gain 0.3 dB on the whole image for ~40 % of a 4-spp render."""
     sampler: str = "independent"
     """Mitsuba sampler of every view: one of SAMPLERS ("stratified"/"multijitter" round spp up

@@ -1,7 +1,7 @@
 """Speed of the renderer per stage, and the llvm / scalar ratio; with `--quality`, view quality.
 
-    python -m envs.bench_render [--scenes 5] [--width 640 --height 480] [--spp 4] [--compare-old] [--out FILE.json]
-    python -m envs.bench_render --quality [--scenes 3] [--out results/bench_quality.json]
+    python -m envs.speed_render [--scenes 5] [--width 640 --height 480] [--spp 4] [--compare-old] [--out FILE.json]
+    python -m envs.speed_render --quality [--scenes 3] [--out results/render_quality.json]
 
 Renders `--scenes` random physics-settled scenes (after one warm-up scene that compiles the
 kernels and loads the denoiser) at the default RenderConfig (or the flags given) and prints the
@@ -9,7 +9,7 @@ mean seconds of: RGB per view (path tracing + guides, then OIDN), IR pair + matc
 ground-truth maps of both views, and the whole observation, with the backend and the load
 average the run saw. Then renders one scene's left view with the scalar backend at
 `--ratio-size` to give the scalar / llvm time ratio of the RGB stage. `--quality` runs
-`envs.bench_quality` instead (PSNR against a reference per sampler, spp and denoising).
+`envs.render_quality` instead (PSNR against a reference per sampler, spp and denoising).
 """
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from envs import bench_quality
+from envs import render_quality
 from envs.camera import Intrinsics
 from envs.mitsuba_scene import RenderConfig
 from physics.world import PhysicsWorld
@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--compare-old", action="store_true",
                         help="also time the pre-issue-14 defaults (16 spp raw, 8 spp IR), interleaved per scene")
-    parser.add_argument("--out", type=Path, default=Path("out/bench_render.json"))
+    parser.add_argument("--out", type=Path, default=Path("out/speed_render.json"))
     args = parser.parse_args(argv)
     if args.quality:
         return quality_main(args)
@@ -157,8 +157,8 @@ def quality_main(args: argparse.Namespace) -> None:
     sweep = {"backend": None, "rows": [], "summary": []}
     if not args.timing_only:
         specs = random_specs(args.scenes, args.seed, w, h)
-        sweep = bench_quality.quality_sweep(specs, (w, h), args.spp_list, args.reference_spp, args.reference_cache)
-        bench_quality.print_summary(sweep["summary"])
+        sweep = render_quality.quality_sweep(specs, (w, h), args.spp_list, args.reference_spp, args.reference_cache)
+        render_quality.print_summary(sweep["summary"])
     full = random_specs(1, args.seed, args.width, args.height)[0]
     size = dict(width=args.width, height=args.height)
     today = RenderConfig(**size, spp=16, denoise=False, sample_dark_lights=True)
@@ -166,25 +166,25 @@ def quality_main(args: argparse.Namespace) -> None:
     for spp in args.full_size_spp:
         candidates.append((f"independent {spp} spp + OIDN", RenderConfig(**size, spp=spp)))
     if not args.timing_only:
-        for sampler in bench_quality.SAMPLERS[1:]:
+        for sampler in render_quality.SAMPLERS[1:]:
             candidates.append((f"{sampler} 4 spp + OIDN", RenderConfig(**size, spp=4, sampler=sampler)))
-        for kind in bench_quality.DENOISE_GUIDES[1:]:
+        for kind in render_quality.DENOISE_GUIDES[1:]:
             candidates.append((f"independent 4 spp + OIDN {kind} guides",
                                RenderConfig(**size, spp=4, denoise_guides=kind)))
-    timing = bench_quality.full_size_timing(full, candidates, args.timing_repeats)
+    timing = render_quality.full_size_timing(full, candidates, args.timing_repeats)
     base = timing[candidates[0][0]]
     print(f"full-size {args.width}x{args.height} seconds per view ({args.timing_repeats} interleaved rounds), "
           "ratio to today (min / mean):")
     for label, t in timing.items():
         t["ratio_to_today_min"], t["ratio_to_today_mean"] = t["min"] / base["min"], t["mean"] / base["mean"]
         print(f"  {label:46} {t['min']:6.3f} s  {t['ratio_to_today_min']:.2f} / {t['ratio_to_today_mean']:.2f}")
-    out = args.out if args.out != Path("out/bench_render.json") else Path("out/bench_quality.json")
+    out = args.out if args.out != Path("out/speed_render.json") else Path("out/render_quality.json")
     result = {"backend": sweep.pop("backend") or StereoRenderer(RenderConfig(width=16, height=16)).backend,
               "threads": dr.thread_count(), "timing_repeats": args.timing_repeats,
               "quality_size": [w, h], "reference_spp": args.reference_spp, "scenes": args.scenes, "seed": args.seed,
               "load_average_1_5_15min": {"before": list(load_before), "after": list(os.getloadavg())},
               "full_size": [args.width, args.height], "full_size_seconds_per_view": timing, **sweep}
-    bench_quality.write(result, out)
+    render_quality.write(result, out)
     print(f"wrote {out}" + ("" if args.timing_only else f" and {out.with_suffix('.png')}"))
 
 

@@ -1,6 +1,6 @@
 """RGB view quality against time: PSNR to a high-spp reference per sampler, spp and denoising.
 
-    python -m envs.bench_render --quality [--scenes 3] [--quality-size 320 240] [--reference-spp 1024]
+    python -m envs.speed_render --quality [--scenes 3] [--quality-size 320 240] [--reference-spp 1024]
 
 For each random physics-settled scene the left view is rendered once at `--reference-spp`
 (independent sampler, in chunks of 64 spp averaged, cached in `--reference-cache`) and then for
