@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -133,7 +134,7 @@ def diagnose_category(estimator, category: str, objects: int, split: str, seed: 
                                     "skipped": net.failures.get(o["slot"], "no crop")})
                     continue
                 data = estimator.correspondences_of(obs, net, by_slot[o["slot"]], use_back=True)
-                rec = diagnose_object(data, o, info["maps"], estimator.solver_config)
+                rec = diagnose_object(data, o, info["maps"], replace(estimator.solver_config, score_signals=True))
                 records.append({"scene": index, **rec})
             index += 1
         return records, {**cache.settings, "cache_dir": str(cache.dir), "scenes": index, "rendered": cache.rendered}

@@ -82,7 +82,8 @@ def pose_errors(solution, o: dict, symmetric: bool) -> dict:
     trans = float(translation_error_cm(o["t"], solution.t))
     return {"solved": True, "rot_deg": rot, "trans_cm": trans, "within_10deg_5cm": bool(rot <= 10 and trans <= 5),
             "rescale": rescale, "score": solution.score, "signals": {k: solution.info.get(k) for k in (
-                "pnp_inlier_ratio", "left_inlier_ratio", "right_inlier_ratio", "triangulation_inlier_ratio")}}
+                "pnp_inlier_ratio", "left_inlier_ratio", "right_inlier_ratio", "triangulation_inlier_ratio",
+                "axis_agreement")}}
 
 
 def with_maps(data: StereoCorrespondences, maps: dict[str, np.ndarray], rows: dict[str, np.ndarray],

@@ -10,7 +10,10 @@ depth rescale), all in [0, 1]:
   is the left one moved by +baseline along x, so the right view is an independent check of t);
 - `triangulation_inlier_ratio`: triangulated cross-view matches within `tol_nocs * s` (m) of
   where the pose puts their NOCS point (stereo geometry against the PnP pose);
-- `rescale`: the depth-rescale factor k (|k - 1| large = PnP and stereo disagree on depth).
+- `rescale`: the depth-rescale factor k (|k - 1| large = PnP and stereo disagree on depth);
+- `axis_agreement`: 1 - (angle between the y axes of the PnP rotation and of the RANSAC
+  similarity fit of the triangulated matches to their NOCS) / 90 deg, clipped to [0, 1]
+  (0 when that fit fails): stereo geometry against PnP on the axis, where most bad poses err.
 
 `SCORES` maps a score name to its formula over those signals; `pose_score(signals, name)`.
 """
@@ -46,6 +49,13 @@ def triangulation_inlier_ratio(points: np.ndarray, nocs: np.ndarray, R: np.ndarr
     return float(np.mean(np.linalg.norm(points - posed, axis=1) <= tol_nocs * scale))
 
 
+def axis_agreement(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """1 - angle(R_a e_y, R_b e_y) / 90 deg, clipped to [0, 1] (1: the same symmetry axis)."""
+    cos = float(np.clip(np.dot(R_a[:, 1], R_b[:, 1]) / (np.linalg.norm(R_a[:, 1]) * np.linalg.norm(R_b[:, 1])),
+                        -1.0, 1.0))
+    return float(np.clip(1.0 - np.degrees(np.arccos(cos)) / 90.0, 0.0, 1.0))
+
+
 def _geometric_mean(a: float, b: float) -> float:
     return float(np.sqrt(max(a, 0.0) * max(b, 0.0)))
 
@@ -65,6 +75,8 @@ SCORES: dict[str, Callable[[Mapping], float]] = {
     * _rescale_agreement(s),
     "stereo_triangulation": lambda s: _geometric_mean(s["left_inlier_ratio"], s["right_inlier_ratio"])
     * float(s["triangulation_inlier_ratio"]),
+    "axis_agreement": lambda s: float(s["axis_agreement"]),
+    "pnp_axis": lambda s: float(s["pnp_inlier_ratio"]) * float(s["axis_agreement"]),
 }
 """Score name -> formula over the signals (see the module docstring); every value is in [0, 1]."""
 

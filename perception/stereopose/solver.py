@@ -21,7 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from perception.stereopose.pose_score import pose_score, triangulation_inlier_ratio, view_inlier_ratio
+from perception.stereopose.pose_score import (axis_agreement, pose_score, triangulation_inlier_ratio,
+                                              view_inlier_ratio)
 from perception.stereopose.solver_geometry import (depth_rescale_factor, is_rotation, robust_scale,
                                                    shape_extents, spread_ratio, triangulate_rectified)
 from perception.stereopose.solver_matching import match_views
@@ -143,6 +144,13 @@ def consistency_signals(data: StereoCorrespondences, config: SolverConfig, tri: 
         out[f"{view}_inlier_ratio"] = view_inlier_ratio(uv, centred, R, t, s, data.K, tol, offset)
     out["triangulation_inlier_ratio"] = triangulation_inlier_ratio(tri.points, tri.nocs, R, t, s,
                                                                    config.score_tol_nocs)
+    try:  # the rotation the triangulated matches alone give (Umeyama mode's fit) against PnP's
+        fit = ransac_similarity(tri.nocs - 0.5, tri.points, np.random.default_rng(config.seed),
+                                config.umeyama_iterations, config.umeyama_sample, config.umeyama_inlier_factor,
+                                config.umeyama_min_inlier_ratio)
+        out["axis_agreement"] = axis_agreement(R, fit.R)
+    except SimilarityError:
+        out["axis_agreement"] = 0.0
     return out
 
 
@@ -183,7 +191,8 @@ def solve_decoupled(data: StereoCorrespondences, config: SolverConfig, info: dic
             raise SolverError(f"depth rescale failed: factor {k:.3g} is inconsistent with the PnP pose "
                               f"(|k - 1| > {config.max_rescale})")
         t = k * pnp.t
-    info.update(consistency_signals(data, config, tri, pnp.R, t, s))
+    if config.score_signals or config.score != "pnp_inliers":
+        info.update(consistency_signals(data, config, tri, pnp.R, t, s))
     return finish(pnp.R, t, s, pose_score(info, config.score), data, config, info)
 
 

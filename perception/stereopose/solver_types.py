@@ -67,8 +67,12 @@ class SolverConfig:
     triangulated mean depth (paper's translation rescale)."""
     rescale_trim: float = 0.1
     """Fraction trimmed at each end of the per-point depth offsets (robust mean)."""
-    max_rescale: float = 0.3
-    """Largest accepted relative change |k - 1| of t by the rescale."""
+    max_rescale: float = 2.0
+    """Largest accepted relative change |k - 1| of t by the rescale. 2.0 (was 0.3) was chosen on
+    validation scenes of train-split instances by `python -m perception.stereopose.validate`
+    (results/stereopose_validation/): with the cpu checkpoint's squeezed mug NOCS, PnP's depth is
+    systematically short (k ~ 1.3), and the stricter check dropped poses that the 3D25 / 3D50
+    columns count as right while 10deg5cm AP stayed the same."""
     umeyama_iterations: int = 128
     """Most RANSAC iterations of the 3D-3D fit (SPD: 128)."""
     umeyama_sample: int = 5
@@ -83,9 +87,12 @@ class SolverConfig:
     seed: int = 0
     """Seed of the solver's own generator (pair sampling, Umeyama RANSAC)."""
     score: str = "pnp_inliers"
-    """Decoupled mode's confidence score, a name of `perception.stereopose.pose_score.SCORES`
-    (chosen on validation scenes by `python -m perception.stereopose.validate`); Umeyama mode
-    always scores by its inlier ratio."""
+    """Decoupled mode's confidence score, a name of `perception.stereopose.pose_score.SCORES`;
+    on validation scenes (`python -m perception.stereopose.validate`) no other signal ranked good
+    poses better than the PnP inlier ratio. Umeyama mode always scores by its inlier ratio."""
+    score_signals: bool = False
+    """Measure every pose-score signal (pose_score; ~7 ms per object) even when the score does
+    not need them (the validation and diagnosis commands do); the PnP inlier ratio is always kept."""
     score_tol_nocs: float = 0.05
     """Triangulated matches within this fraction of the NOCS scale of the posed point count as
     consistent (the `triangulation_inliers` signal)."""

@@ -17,8 +17,8 @@ Per grid point and pose score (`pose_score.SCORES`): AP of the Table I columns (
 10deg5cm (the AP a perfect ranking would reach). Choices, in this order:
 1. the score: at the default thresholds, the one with the smallest mean recall - AP gap at 10deg5cm;
 2. the thresholds: with that score, by the mean over categories and Table I columns: of the grid
-   points within --tolerance (1.0) AP points of the best, the one changing the fewest defaults. Printed, and written to OUT/validation.json and
-   OUT/validation.md with the render settings.
+   points within --tolerance (1.0) AP points of the best, the one changing the fewest defaults.
+Printed, and written to OUT/validation.json and OUT/validation.md with the render settings.
 """
 from __future__ import annotations
 
@@ -96,7 +96,7 @@ def solve_record(result, o: dict, iou_fn) -> dict:
     rot = float(rotation_error_deg(o["R"], result.R, symmetric))
     trans = float(translation_error_cm(o["t"], result.t))
     signals = {k: result.info[k] for k in ("pnp_inlier_ratio", "left_inlier_ratio", "right_inlier_ratio",
-                                           "triangulation_inlier_ratio") if k in result.info}
+                                           "triangulation_inlier_ratio", "axis_agreement") if k in result.info}
     signals["rescale"] = result.info.get("rescale")
     return {"solved": True, "rot_deg": rot, "trans_cm": trans,
             "iou3d": float(iou_fn(o["R"], o["t"], o["extents"], result.R, result.t, result.extents, symmetric)),
@@ -157,7 +157,7 @@ def collect(estimator, category: str, objects: int, seed: int, image_size, spp, 
     def iou_fn(Rg, tg, eg, Rp, tp, ep, sym):
         return iou_3d(Rg[None], tg[None], eg[None], Rp[None], tp[None], ep[None], symmetric=np.array([sym]))[0]
 
-    configs = {point_name(p): replace(estimator.solver_config, **p) for p in points}
+    configs = {point_name(p): replace(estimator.solver_config, score_signals=True, **p) for p in points}
     out: dict[str, list[dict]] = {name: [] for name in configs}
     cache = SceneCache(SceneSource("train", (category,), seed, tuple(image_size), spp, render=render))
     count, index = 0, 0

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from physics.transforms import rot_y as rotation_y
-from perception.stereopose.pose_score import (SCORES, pose_score, triangulation_inlier_ratio,
+from physics.transforms import rotation_about
+from perception.stereopose.pose_score import (SCORES, axis_agreement, pose_score, triangulation_inlier_ratio,
                                               view_inlier_ratio)
 from perception.stereopose.solver import solve
 from perception.stereopose.solver_types import PoseSolution, SolverConfig
@@ -50,10 +51,11 @@ def test_triangulation_inlier_ratio_counts_points_within_the_nocs_tolerance():
 
 def test_scores_are_in_unit_range_and_unknown_names_are_refused():
     signals = {"pnp_inlier_ratio": 0.9, "left_inlier_ratio": 0.64, "right_inlier_ratio": 0.25,
-               "triangulation_inlier_ratio": 0.5, "rescale": 1.3}
+               "triangulation_inlier_ratio": 0.5, "axis_agreement": 0.5, "rescale": 1.3}
     assert pose_score(signals, "stereo_inliers") == pytest.approx(0.4)
     assert pose_score(signals, "stereo_rescale") == pytest.approx(0.4 * 0.7)
     assert pose_score(signals, "stereo_triangulation") == pytest.approx(0.2)
+    assert pose_score(signals, "pnp_axis") == pytest.approx(0.45)
     assert all(0 <= pose_score(signals, name) <= 1 for name in SCORES)
     with pytest.raises(ValueError, match="unknown pose score 'best'"):
         pose_score(signals, "best")
@@ -63,9 +65,22 @@ def test_scores_are_in_unit_range_and_unknown_names_are_refused():
 
 @pytest.mark.parametrize("name", sorted(SCORES))
 def test_solver_reports_the_configured_score_of_its_signals(scene, name):  # noqa: F811
-    result = solve(dense_input(scene, 2), SolverConfig(score=name))
+    result = solve(dense_input(scene, 2), SolverConfig(score=name, score_signals=True))
     assert isinstance(result, PoseSolution)
     assert result.score == pytest.approx(pose_score(result.info, name))
     # exact NOCS: both views reproject, the triangulated matches sit where the pose puts them
     assert result.info["right_inlier_ratio"] > 0.95 and result.info["left_inlier_ratio"] > 0.95
-    assert result.info["triangulation_inlier_ratio"] > 0.9
+    assert result.info["triangulation_inlier_ratio"] > 0.9 and result.info["axis_agreement"] > 0.98
+
+
+def test_axis_agreement_is_one_minus_the_axis_angle_over_90_degrees():
+    assert axis_agreement(np.eye(3), rotation_about([1.0, 0.0, 0.0], np.radians(30))) == pytest.approx(2 / 3)
+    assert axis_agreement(np.eye(3), rotation_y(1.0)) == pytest.approx(1.0)  # same symmetry axis
+    assert axis_agreement(np.eye(3), rotation_about([1.0, 0.0, 0.0], np.radians(120))) == 0.0
+
+
+def test_signals_are_measured_only_when_asked_for_or_needed(scene):  # noqa: F811
+    plain = solve(dense_input(scene, 2), SolverConfig(score="pnp_inliers"))
+    assert "right_inlier_ratio" not in plain.info and plain.score == plain.info["pnp_inlier_ratio"]
+    needed = solve(dense_input(scene, 2), SolverConfig(score="right_inliers"))
+    assert needed.score == needed.info["right_inlier_ratio"]

@@ -29,7 +29,7 @@ def test_grid_parsing_adds_the_defaults_and_refuses_unknown_fields():
 def row(category, good, signal):
     """A solved validation record: within 10deg/5cm when good, every score signal = `signal`."""
     signals = {"pnp_inlier_ratio": signal, "left_inlier_ratio": 1 - signal, "right_inlier_ratio": 1 - signal,
-               "triangulation_inlier_ratio": 1 - signal, "rescale": 1.0}
+               "triangulation_inlier_ratio": 1 - signal, "axis_agreement": 1 - signal, "rescale": 1.0}
     return {"category": category, "solved": True, "rot_deg": 2.0 if good else 40.0, "trans_cm": 1.0,
             "iou3d": 0.8, "signals": signals}
 
