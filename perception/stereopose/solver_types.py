@@ -69,7 +69,7 @@ class SolverConfig:
     """Fraction trimmed at each end of the per-point depth offsets (robust mean)."""
     max_rescale: float = 2.0
     """Largest accepted relative change |k - 1| of t by the rescale. 2.0 (was 0.3) was chosen on
-    validation scenes of train-split instances by `python -m perception.stereopose.validate`
+    validation scenes of train-split instances by `python -m eval.stereopose.validate`
     (results/stereopose_validation/): with the cpu checkpoint's squeezed mug NOCS, PnP's depth is
     systematically short (k ~ 1.3), and the stricter check dropped poses that the 3D25 / 3D50
     columns count as right while 10deg5cm AP stayed the same."""
@@ -88,7 +88,7 @@ class SolverConfig:
     """Seed of the solver's own generator (pair sampling, Umeyama RANSAC)."""
     score: str = "pnp_inliers"
     """Decoupled mode's confidence score, a name of `perception.stereopose.pose_score.SCORES`;
-    on validation scenes (`python -m perception.stereopose.validate`) no other signal ranked good
+    on validation scenes (`python -m eval.stereopose.validate`) no other signal ranked good
     poses better than the PnP inlier ratio. Umeyama mode always scores by its inlier ratio."""
     score_signals: bool = False
     """Measure every pose-score signal (pose_score; ~7 ms per object) even when the score does

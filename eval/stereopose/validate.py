@@ -1,6 +1,6 @@
 """Choose StereoPose's pose score and solver thresholds on validation scenes (issue 13 items 3, 4).
 
-    python -m perception.stereopose.validate --split train --categories bottle cup mug --objects 100 \
+    python -m eval.stereopose.validate --split train --categories bottle cup mug --objects 100 \
         --grid max_rescale=0.2,0.3,0.5,1.0 [--grid FIELD=V1,V2 ...] [--seed 130013] \
         [--out results/stereopose_validation] [--checkpoint DIR] [--threads 1]
 
@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import sys
 import time
 from dataclasses import asdict, fields, replace
 from pathlib import Path
@@ -32,8 +33,9 @@ from pathlib import Path
 import numpy as np
 
 from assets import CATEGORIES, SYMMETRIC
+from eval.records import jsonable
+from eval.stereopose.scene_cache import VALIDATION_SEED, add_render_arguments
 from perception.stereopose.pose_score import SCORES, pose_score
-from perception.stereopose.scene_cache import VALIDATION_SEED
 from perception.stereopose.solver import solve
 from perception.stereopose.solver_types import PoseSolution, SolverConfig
 
@@ -150,9 +152,9 @@ def collect(estimator, category: str, objects: int, seed: int, image_size, spp, 
             points: list[dict], max_scenes: int, render: tuple = ()) -> tuple[dict[str, list[dict]], dict]:
     """Per grid point, one record per validation object of `category`; and the render settings."""
     from eval.iou import iou_3d
+    from eval.stereopose.diagnose import evaluated_objects
+    from eval.stereopose.scene_cache import SceneCache, SceneSource
     from perception import Observation
-    from perception.stereopose.diagnose import evaluated_objects
-    from perception.stereopose.scene_cache import SceneCache, SceneSource
 
     def iou_fn(Rg, tg, eg, Rp, tp, ep, sym):
         return iou_3d(Rg[None], tg[None], eg[None], Rp[None], tp[None], ep[None], symmetric=np.array([sym]))[0]
@@ -207,7 +209,7 @@ def markdown(tables: dict, score: str, point: str, default_point: str, default_s
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(prog="python -m perception.stereopose.validate", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m eval.stereopose.validate", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--split", default="train", help="must be 'train': thresholds are never chosen on test")
     parser.add_argument("--categories", nargs="+", default=list(CATEGORIES), choices=list(CATEGORIES))
@@ -215,13 +217,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--grid", action="append", default=[], metavar="FIELD=V1,V2,...")
     parser.add_argument("--seed", type=int, default=VALIDATION_SEED, help="validation scene seed stream")
     parser.add_argument("--checkpoint", default=None)
-    parser.add_argument("--image-size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
-    parser.add_argument("--spp", type=int, default=None)
-    parser.add_argument("--render", action="append", default=[], metavar="FIELD=VALUE",
-                        help="RenderConfig override (JSON value), e.g. denoise=false")
-    parser.add_argument("--render-as", default="trained", choices=("trained", "env"),
-                        help="'trained': render as the checkpoint's render_settings.json records (default); "
-                             "'env': the env's current defaults")
+    add_render_arguments(parser)
     parser.add_argument("--min-pixels", type=int, default=100)
     parser.add_argument("--max-scenes", type=int, default=2000)
     parser.add_argument("--tolerance", type=float, default=1.0,
@@ -241,8 +237,8 @@ def main(argv: list[str] | None = None) -> dict:
     import drjit
     import torch
 
+    from eval.stereopose.scene_cache import render_choice
     from perception.stereopose.estimator import StereoPoseEstimator
-    from perception.stereopose.scene_cache import render_choice
 
     torch.set_num_threads(args.threads)
     drjit.set_thread_count(args.threads)
@@ -269,29 +265,16 @@ def main(argv: list[str] | None = None) -> dict:
     print(md)
     print(f"chosen score: {score} (default {default.score}); chosen thresholds: {point} (default {default_point})")
     args.out.mkdir(parents=True, exist_ok=True)
-    result = {"command": "python -m perception.stereopose.validate " + " ".join(argv if argv is not None else _argv()),
+    result = {"command": "python -m eval.stereopose.validate " + " ".join(argv if argv is not None else sys.argv[1:]),
               "checkpoint": str(estimator.checkpoint), "seed": args.seed, "objects_per_category": args.objects,
               "solver_default": asdict(default), "grid": grid, "tolerance": args.tolerance,
               "chosen": {"score": score, "point": point},
               "default": {"score": default.score, "point": default_point}, "tables": tables, "render": render,
               "records": rows, "wall_s": time.perf_counter() - start}
-    (args.out / "validation.json").write_text(json.dumps(result, indent=1, default=_plain) + "\n")
+    (args.out / "validation.json").write_text(json.dumps(jsonable(result), indent=1) + "\n")
     (args.out / "validation.md").write_text(md)
     print(f"wrote {args.out}/validation.json and validation.md")
     return result
-
-
-def _argv() -> list[str]:
-    import sys
-    return sys.argv[1:]
-
-
-def _plain(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, tuple):
-        return list(value)
-    raise TypeError(f"not JSON-serialisable: {type(value).__name__}")
 
 
 if __name__ == "__main__":

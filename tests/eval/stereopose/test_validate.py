@@ -6,10 +6,21 @@ import json
 import numpy as np
 import pytest
 
-from perception.stereopose.scene_cache import (VALIDATION_SEED, load_scene, parse_render_overrides, save_scene,
-                                               scene_seed)
+from eval.stereopose.scene_cache import (
+    VALIDATION_SEED,
+    load_scene,
+    parse_render_overrides,
+    save_scene,
+    scene_seed,
+)
+from eval.stereopose.validate import (
+    ap_table,
+    choose,
+    grid_points,
+    parse_grid,
+    point_name,
+)
 from perception.stereopose.solver_types import SolverConfig
-from perception.stereopose.validate import ap_table, choose, grid_points, parse_grid, point_name
 
 
 def test_grid_parsing_adds_the_defaults_and_refuses_unknown_fields():
@@ -97,7 +108,7 @@ def test_validation_scenes_are_not_training_scenes():
 
 def test_runs_render_as_the_checkpoint_was_trained_unless_told_otherwise(tmp_path):
     from envs.render_settings import BEFORE_ISSUE_14, write_render_settings
-    from perception.stereopose.scene_cache import render_choice
+    from eval.stereopose.scene_cache import render_choice
 
     assert render_choice(tmp_path, None, ["denoise=true"], True) == (None, (("denoise", True),))  # no record
     write_render_settings(tmp_path, BEFORE_ISSUE_14)

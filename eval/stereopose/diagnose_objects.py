@@ -1,7 +1,7 @@
 """Per-object measurements of the StereoPose diagnosis: network NOCS against the truth, solver ceilings.
 
 `diagnose_object` takes one object of one env scene (with `ground_truth_maps=True`) and the
-estimator's network pass, and returns a JSON-ready record (see `perception.stereopose.diagnose`).
+estimator's network pass, and returns a JSON-ready record (see `eval.stereopose.diagnose`).
 Ground-truth NOCS at a sampled pixel (u, v) is the map value at the nearest pixel centre
 (round(u), round(v)): exact at that centre, which the ceiling solve uses as its pixel, and at most
 half a pixel from the network's sample position for the NOCS error.
@@ -15,8 +15,7 @@ from dataclasses import replace
 import numpy as np
 
 from assets import SYMMETRIC, make_asset, model_points_nocs
-from perception.stereopose.datagen import canonical_yaw, rotate_nocs
-from perception.stereopose.diagnose_stats import (
+from eval.stereopose.diagnose_stats import (
     best_fit_yaw,
     body_axis_nocs,
     channel_mae,
@@ -26,6 +25,7 @@ from perception.stereopose.diagnose_stats import (
     spread_ratio_xz,
     xz_about,
 )
+from perception.stereopose.datagen import canonical_yaw, rotate_nocs
 from perception.stereopose.solver import solve
 from perception.stereopose.solver_types import (
     PoseSolution,

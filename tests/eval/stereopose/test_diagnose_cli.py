@@ -22,7 +22,7 @@ def tiny_checkpoint(tmp_path_factory):
 
 @pytest.mark.slow
 def test_diagnose_writes_every_figure_and_reuses_its_renders(tiny_checkpoint, tmp_path, monkeypatch, capsys):
-    from perception.stereopose.diagnose import main
+    from eval.stereopose.diagnose import main
 
     monkeypatch.setenv("TGRASP_CACHE_DIR", str(tmp_path / "cache"))
     args = ["--checkpoint", str(tiny_checkpoint), "--categories", "mug", "--objects", "2", *SMALL]
@@ -44,7 +44,7 @@ def test_diagnose_writes_every_figure_and_reuses_its_renders(tiny_checkpoint, tm
 
 @pytest.mark.slow
 def test_validate_refuses_the_test_split_and_writes_its_tables(tiny_checkpoint, tmp_path, monkeypatch):
-    from perception.stereopose.validate import main
+    from eval.stereopose.validate import main
 
     with pytest.raises(SystemExit):
         main(["--split", "test"])

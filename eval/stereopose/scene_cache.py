@@ -182,3 +182,15 @@ def _json_default(value):
     if isinstance(value, np.generic):
         return value.item()
     raise TypeError(f"cannot store {type(value).__name__} in a scene file")
+
+
+def add_render_arguments(parser) -> None:
+    """The render options both commands take: --image-size, --spp, --render FIELD=VALUE and
+    --render-as trained|env (see `render_choice`)."""
+    parser.add_argument("--image-size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
+    parser.add_argument("--spp", type=int, default=None)
+    parser.add_argument("--render", action="append", default=[], metavar="FIELD=VALUE",
+                        help="RenderConfig override (JSON value), e.g. denoise=false")
+    parser.add_argument("--render-as", default="trained", choices=("trained", "env"),
+                        help="'trained': render as the checkpoint's render_settings.json records (default); "
+                             "'env': the env's current defaults")

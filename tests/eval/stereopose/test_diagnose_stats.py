@@ -5,9 +5,16 @@ import numpy as np
 import pytest
 
 from assets import make_asset
-from perception.stereopose.diagnose import summarize_category
-from perception.stereopose.diagnose_stats import (best_fit_yaw, body_axis_nocs, channel_mae, distribution,
-                                                  handle_direction, rotate_xz, spread_ratio_xz)
+from eval.stereopose.diagnose import summarize_category
+from eval.stereopose.diagnose_stats import (
+    best_fit_yaw,
+    body_axis_nocs,
+    channel_mae,
+    distribution,
+    handle_direction,
+    rotate_xz,
+    spread_ratio_xz,
+)
 from physics.transforms import rot_y as rotation_y
 
 AXIS = np.array([0.42, 0.5])

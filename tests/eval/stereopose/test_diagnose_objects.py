@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from assets import model_points_nocs
-from perception.stereopose.diagnose_objects import axis_scaled, diagnose_object, object_axis
-from perception.stereopose.diagnose_stats import rotate_xz
+from eval.stereopose.diagnose_objects import axis_scaled, diagnose_object, object_axis
+from eval.stereopose.diagnose_stats import rotate_xz
 from perception.stereopose.solver_types import SolverConfig, StereoCorrespondences
 from tests.perception.stereopose.test_solver import scene, true_pose  # noqa: F401  (module fixture)
 

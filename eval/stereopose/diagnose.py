@@ -1,6 +1,6 @@
 """Why StereoPose fails where it fails (issue 13 item 1): network NOCS against the truth, solver ceilings.
 
-    python -m perception.stereopose.diagnose --checkpoint DIR --split test --categories mug bottle \
+    python -m eval.stereopose.diagnose --checkpoint DIR --split test --categories mug bottle \
         --objects 60 30 [--seed 0] [--out results/stereopose_diagnose/diagnose.json] [--threads 1]
 
 Per category, env scenes of that category alone (seed stream --seed, rendered once and cached
@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -32,7 +33,9 @@ from pathlib import Path
 import numpy as np
 
 from assets import CATEGORIES
-from perception.stereopose.diagnose_stats import distribution, fraction
+from eval.records import jsonable
+from eval.stereopose.diagnose_stats import distribution, fraction
+from eval.stereopose.scene_cache import add_render_arguments
 
 SOLVES = ("network", "exact_nocs", "network_unrotated_unsqueezed", "true_xz_network_y")
 DIRECTIONS = ("toward", "sideways", "away")
@@ -112,9 +115,9 @@ def report_lines(category: str, s: dict) -> list[str]:
 def diagnose_category(estimator, category: str, objects: int, split: str, seed: int, image_size, spp,
                       min_pixels: int, max_scenes: int, render: tuple = ()) -> tuple[list[dict], dict]:
     """(per-object records, render settings) of one category."""
+    from eval.stereopose.diagnose_objects import diagnose_object
+    from eval.stereopose.scene_cache import SceneCache, SceneSource
     from perception import Observation
-    from perception.stereopose.diagnose_objects import diagnose_object
-    from perception.stereopose.scene_cache import SceneCache, SceneSource
 
     cache = SceneCache(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
                                    render=render))
@@ -143,7 +146,7 @@ def diagnose_category(estimator, category: str, objects: int, split: str, seed: 
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(prog="python -m perception.stereopose.diagnose", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m eval.stereopose.diagnose", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--checkpoint", default=None, help="StereoPose checkpoint (default: the shipped one)")
     parser.add_argument("--split", default="test", choices=("train", "test"))
@@ -151,13 +154,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--objects", type=int, nargs="+", default=[60],
                         help="objects per category: one count for all, or one per --categories entry")
     parser.add_argument("--seed", type=int, default=0, help="scene seed stream")
-    parser.add_argument("--image-size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
-    parser.add_argument("--spp", type=int, default=None)
-    parser.add_argument("--render", action="append", default=[], metavar="FIELD=VALUE",
-                        help="RenderConfig override (JSON value), e.g. denoise=false")
-    parser.add_argument("--render-as", default="trained", choices=("trained", "env"),
-                        help="'trained': render as the checkpoint's render_settings.json records (default); "
-                             "'env': the env's current defaults")
+    add_render_arguments(parser)
     parser.add_argument("--min-pixels", type=int, default=100)
     parser.add_argument("--max-scenes", type=int, default=2000, help="give up on a category after this many scenes")
     parser.add_argument("--solver", action="append", default=[], metavar="FIELD=VALUE",
@@ -172,9 +169,9 @@ def main(argv: list[str] | None = None) -> dict:
     import drjit
     import torch
 
+    from eval.stereopose.scene_cache import render_choice
+    from eval.stereopose.validate import parse_overrides
     from perception.stereopose.estimator import StereoPoseEstimator
-    from perception.stereopose.scene_cache import render_choice
-    from perception.stereopose.validate import parse_overrides
 
 
     torch.set_num_threads(args.threads)
@@ -183,7 +180,7 @@ def main(argv: list[str] | None = None) -> dict:
     args.spp, render = render_choice(estimator.checkpoint, args.spp, args.render,
                                      args.render_as == "trained")
     start = time.perf_counter()
-    result: dict = {"command": "python -m perception.stereopose.diagnose " + " ".join(argv or _argv()),
+    result: dict = {"command": "python -m eval.stereopose.diagnose " + " ".join(argv or sys.argv[1:]),
                     "checkpoint": str(estimator.checkpoint), "split": args.split, "seed": args.seed,
                     "solver": {k: v for k, v in vars(estimator.solver_config).items()}, "categories": {}}
     lines: list[str] = []
@@ -198,27 +195,12 @@ def main(argv: list[str] | None = None) -> dict:
         print("\n".join(report_lines(category, summary)), flush=True)
     result["wall_s"] = time.perf_counter() - start
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(result, indent=1, default=_plain) + "\n")
+    args.out.write_text(json.dumps(jsonable(result), indent=1) + "\n")
     render = json.dumps(next(iter(result["categories"].values()))["render"]["render_config"])
     args.out.with_suffix(".md").write_text(f"# StereoPose diagnosis\n\n`{result['command']}`\n\nRender settings: "
                                            f"`{render}`\n\n```\n" + "\n".join(lines) + "\n```\n")
     print(f"wrote {args.out} and {args.out.with_suffix('.md')} ({result['wall_s']:.0f} s)")
     return result
-
-
-def _argv() -> list[str]:
-    import sys
-    return sys.argv[1:]
-
-
-def _plain(value):
-    if isinstance(value, (np.generic,)):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, tuple):
-        return list(value)
-    raise TypeError(f"not JSON-serialisable: {type(value).__name__}")
 
 
 if __name__ == "__main__":
