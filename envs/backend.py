@@ -20,6 +20,7 @@ from importlib.metadata import version
 from pathlib import Path
 
 from assets.cache import cache_dir
+from common.atomic import atomic_write_text
 
 VARIANTS = {"cuda": "cuda_ad_rgb", "llvm": "llvm_ad_rgb", "scalar": "scalar_rgb"}
 MIN_LLVM = 17
@@ -143,9 +144,7 @@ def select_backend(requested: str | None = None, *, llvm_search_dirs: tuple[str,
 
 def _store(path: Path, choice: BackendChoice, use_cache: bool) -> BackendChoice:
     if use_cache:
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(asdict(choice)))
-        os.replace(tmp, path)
+        atomic_write_text(path, json.dumps(asdict(choice)))
     return choice
 
 

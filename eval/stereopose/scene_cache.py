@@ -15,13 +15,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
 
 from assets.cache import cache_dir
+from common.atomic import atomic_write
 
 VALIDATION_SEED = 130013
 """Scene seed stream of the validation scenes (train-split instances). The training crops come
@@ -158,9 +158,11 @@ def save_scene(path: Path, obs: dict, info: dict) -> None:
     objects = [{k: (np.asarray(o[k]).tolist() if isinstance(o[k], np.ndarray) else o[k]) for k in OBJECT_KEYS}
                for o in info["objects"]]
     arrays["objects_json"] = np.frombuffer(json.dumps(objects, default=_json_default).encode(), np.uint8)
-    tmp = path.with_name(path.stem + ".tmp.npz")
-    np.savez_compressed(tmp, **arrays)
-    os.replace(tmp, path)
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as f:  # a file object: numpy adds no ".npz" to the temporary name
+            np.savez_compressed(f, **arrays)
+
+    atomic_write(path, write)
 
 
 def load_scene(path: Path) -> tuple[dict, dict]:

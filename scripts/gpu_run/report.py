@@ -4,9 +4,10 @@ and timings.json (the headline figures gathered from OUT/stages/*.json). Standar
 from __future__ import annotations
 
 import json
-import os
 import time
 from pathlib import Path
+
+from common.atomic import atomic_write_text
 
 TIMING_KEYS = ("render_s_per_observation", "render_s_per_view", "train_step_s", "network_ms_per_object")
 """The figures the issue asks for; each is a number, or null when its stage did not get that far."""
@@ -17,9 +18,7 @@ OUTPUTS = ("checkpoint/model.pt", "checkpoint/config.json", "train.json", "loss_
 def write_json(path: Path, data: dict) -> None:
     """Atomic JSON write (a kill never leaves half a file)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1, default=str))
-    os.replace(tmp, path)
+    atomic_write_text(path, json.dumps(data, indent=1, default=str))
 
 
 def read_stage(out: Path, name: str) -> dict:

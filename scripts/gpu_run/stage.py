@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import time
 from pathlib import Path
 
+from common.atomic import atomic_write_text
 from scripts.gpu_run.plan import RunPlan
 
 
@@ -47,9 +47,7 @@ def main(argv: list[str] | None = None) -> dict:
     figures["stage_seconds"] = time.time() - start
     out = plan.out_path("stages")
     out.mkdir(parents=True, exist_ok=True)
-    tmp = out / f"{args.name}.json.tmp"
-    tmp.write_text(json.dumps(figures, indent=1, default=str))
-    os.replace(tmp, out / f"{args.name}.json")
+    atomic_write_text(out / f"{args.name}.json", json.dumps(figures, indent=1, default=str))
     print(f"stage {args.name} done in {figures['stage_seconds']:.1f} s")
     return figures
 
