@@ -12,6 +12,7 @@ family's preferred height (close to the centre of mass), an object part well nar
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -20,7 +21,22 @@ from grasping.config import GripperConfig, Workspace
 from grasping.filters import FilterConfig, clearance_levels, rejections
 from grasping.shapes import object_polytope
 from grasping.templates import TemplateConfig, category_templates
-from perception.api import PoseEstimate
+
+
+class PoseEstimate(Protocol):
+    """What the planner reads of an estimate (`perception.PoseEstimate` has it): its slot and
+    category, the canonical-to-left-camera pose R (3, 3), t (3,) of a box of size `extents` (3,)
+    (m), and `problems()` ([] when usable). Declared here so that grasping does not import
+    perception (which imports envs, which imports grasping)."""
+
+    slot: int
+    category: str
+    R: np.ndarray
+    t: np.ndarray
+    extents: np.ndarray
+
+    def problems(self) -> list[str]:
+        ...
 
 
 @dataclass(frozen=True)
