@@ -38,9 +38,7 @@ def integer(name: str, value, low: int, high: int | None = None) -> int:
     """`value` as an int in [low, high]; ValueError naming `name` for a non-integer or one outside."""
     bound = f">= {low}" if high is None else f"in [{low}, {high}]"
     if isinstance(value, bool) or not isinstance(value, (Integral, Real)) or not math.isfinite(value) \
-            or int(value) != value:
-        raise ValueError(f"{name} must be an integer {bound}, got {value!r}")
-    if value < low or (high is not None and value > high):
+            or int(value) != value or value < low or (high is not None and value > high):
         raise ValueError(f"{name} must be an integer {bound}, got {value!r}")
     return int(value)
 

@@ -129,11 +129,14 @@ def reported_scenes(config: BenchmarkConfig, records: list[dict]) -> set[str]:
     return chosen
 
 
-def summarize(records_path: Path, out: Path, scenes: set[str] | None = None, protocol: str = PROTOCOLS[0]) -> str:
-    """Score the records (of `scenes` only, when given) under `protocol` (`eval.score`), write the
-    tables, plots and timings.json, return the printed report (AP table, then latency table)."""
+def summarize(records_path: Path, out: Path, config: BenchmarkConfig | None = None,
+              protocol: str = PROTOCOLS[0]) -> str:
+    """Score the records (only the scenes `config` asked for, when given: `reported_scenes`) under
+    `protocol` (`eval.score`), write the tables, plots and timings.json, return the printed report
+    (AP table, then latency table)."""
     records = read_records(records_path)
-    if scenes is not None:
+    if config is not None:
+        scenes = reported_scenes(config, records)
         records = [r for r in records if r["scene"] in scenes]
     scores = score(records, protocol=protocol)
     write_outputs(scores, out)
@@ -151,7 +154,7 @@ def summarize_splits(config: BenchmarkConfig, records: dict[str, Path], out: Pat
              "|" + "---|" * (len(HEADLINE) + 5)]
     for split, path in records.items():
         split_config = dataclasses.replace(config, categories=SPLITS[split])
-        summarize(path, out / split, reported_scenes(split_config, read_records(path)), protocol)
+        summarize(path, out / split, split_config, protocol)
         metrics = json.loads((out / split / "metrics.json").read_text())["splits"].get(split, {})
         timings = json.loads((out / split / "timings.json").read_text())
         summary["splits"][split], summary["timings"][split] = metrics, timings
@@ -240,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
                                    args.protocol))
         else:
             records = run(config, args.out, **backend)
-            print(summarize(records, args.out, reported_scenes(config, read_records(records)), args.protocol))
+            print(summarize(records, args.out, config, args.protocol))
     except (ValueError, OSError, CheckpointError) as err:  # a refused resume, an unwritable --out, ...
         print(f"error: {err}", file=sys.stderr)
         return 2

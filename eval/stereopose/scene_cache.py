@@ -22,6 +22,7 @@ import numpy as np
 
 from assets.cache import cache_dir
 from common.atomic import atomic_write
+from eval.records import jsonable
 
 VALIDATION_SEED = 130013
 """Scene seed stream of the validation scenes (train-split instances). The training crops come
@@ -155,9 +156,9 @@ def save_scene(path: Path, obs: dict, info: dict) -> None:
     """Write obs arrays, object truth (JSON) and maps (if any) atomically to `path` (.npz)."""
     arrays = {f"obs/{k}": np.asarray(v) for k, v in obs.items()}
     arrays.update({f"maps/{k}": np.asarray(v) for k, v in info.get("maps", {}).items()})
-    objects = [{k: (np.asarray(o[k]).tolist() if isinstance(o[k], np.ndarray) else o[k]) for k in OBJECT_KEYS}
-               for o in info["objects"]]
-    arrays["objects_json"] = np.frombuffer(json.dumps(objects, default=_json_default).encode(), np.uint8)
+    objects = jsonable([{k: o[k] for k in OBJECT_KEYS} for o in info["objects"]])
+    arrays["objects_json"] = np.frombuffer(json.dumps(objects).encode(), np.uint8)
+
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as f:  # a file object: numpy adds no ".npz" to the temporary name
             np.savez_compressed(f, **arrays)
@@ -178,12 +179,6 @@ def load_scene(path: Path) -> tuple[dict, dict]:
     if maps:
         info["maps"] = maps
     return obs, info
-
-
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"cannot store {type(value).__name__} in a scene file")
 
 
 def add_render_arguments(parser) -> None:

@@ -103,8 +103,10 @@ def _drop_a_box_on(world, index: int, offset) -> np.ndarray:
 
 
 def test_restored_runs_do_not_depend_on_what_ran_before(world, assets):
-    """The first run after save_state, a run after another run, and a run after a different run
-    are bit-identical (adding and removing bodies leaves no trace in the solver)."""
+    """A run repeated after a different run (a body added and removed, as a gripper is) is
+    bit-identical, and a discarded state is refused. The case that failed before restore rebuilt
+    the world (a gripper's trials) is tests/grasping/test_execution.py; this box scene passed
+    then too."""
     world.reset(assets, np.random.default_rng(4))
     state = world.save_state()
     first = _drop_a_box_on(world, 1, (0.01, 0.0))
