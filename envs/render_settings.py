@@ -35,6 +35,15 @@ def render_settings(config: RenderConfig) -> dict:
             "sample_dark_lights": bool(config.sample_dark_lights)}
 
 
+def generator_render_settings(generator: dict) -> dict:
+    """The settings a data generator record (a shard manifest's "generator": width, height, spp and,
+    since issue 14, denoise) rendered with; RenderConfig defaults for what a generator does not set.
+    A record without "denoise" predates denoised training data: it rendered raw views."""
+    config = RenderConfig(width=int(generator["width"]), height=int(generator["height"]), spp=int(generator["spp"]),
+                          denoise=bool(generator.get("denoise", False)))
+    return render_settings(config)
+
+
 def write_render_settings(checkpoint_dir: str | Path, settings: dict, note: str = "") -> Path:
     """Write `render_settings.json` into `checkpoint_dir`; returns its path."""
     unknown = sorted(set(settings) - set(KEYS))

@@ -19,6 +19,7 @@ class SceneSampling:
     """What a random scene may contain."""
 
     categories: tuple[str, ...] = CATEGORIES
+    """Categories drawn from, each object's uniformly; one listed twice is drawn twice as often."""
     split: str = "train"
     """"train" or "test": disjoint procedural instances."""
     num_objects: tuple[int, int] = (1, 4)

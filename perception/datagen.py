@@ -47,19 +47,22 @@ def generate(config: DatagenConfig, scenes: int, out: Path, workers: int = 1, ba
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--split", default="train", choices=("train", "test"))
-    parser.add_argument("--categories", nargs="+", default=list(CATEGORIES))
+    parser.add_argument("--categories", nargs="+", default=list(CATEGORIES),
+                        help="categories drawn from; one named twice is drawn twice as often (e.g. mug mug)")
     parser.add_argument("--scenes", type=int, required=True)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--crop-size", type=int, default=DatagenConfig.crop_size)
     parser.add_argument("--spp", type=int, default=DatagenConfig.spp)
+    parser.add_argument("--denoise", action=argparse.BooleanOptionalAction, default=DatagenConfig.denoise,
+                        help="denoise the RGB views as the env does (default: on)")
     parser.add_argument("--objects", type=int, nargs=2, default=DatagenConfig.num_objects, metavar=("MIN", "MAX"))
     parser.add_argument("--scenes-per-shard", type=int, default=DatagenConfig.scenes_per_shard)
     parser.add_argument("--backend", default=None)
     args = parser.parse_args(argv)
     config = DatagenConfig(split=args.split, categories=tuple(args.categories), seed=args.seed,
-                           crop_size=args.crop_size, spp=args.spp, num_objects=tuple(args.objects),
+                           crop_size=args.crop_size, spp=args.spp, denoise=args.denoise, num_objects=tuple(args.objects),
                            scenes_per_shard=args.scenes_per_shard)
     manifest = generate(config, args.scenes, args.out, args.workers, args.backend)
     samples = sum(s["samples"] for s in manifest["shards"])

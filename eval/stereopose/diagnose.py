@@ -19,7 +19,10 @@ and written to JSON (with every per-object record and the render settings):
   within 10 deg / 5 cm; and two counterfactual network outputs (yaw and squeeze removed; true x-z
   with the network's y);
 - the network's poses: fraction within 10 deg / 5 cm, and the depth-rescale factor k (median,
-  quantiles, fraction rejected by the solver's max_rescale).
+  quantiles, fraction rejected by the solver's max_rescale);
+- with a yaw-head checkpoint (view-canonical mugs, perception.stereopose.yaw): the figures above
+  in the canonical frame, the yaw classifier's error, and 'network_final', the estimator's pose
+  (canonical solve turned back by the classifier) against the object's own.
 """
 from __future__ import annotations
 
@@ -37,7 +40,7 @@ from eval.records import jsonable
 from eval.stereopose.diagnose_stats import distribution, fraction
 from eval.stereopose.scene_cache import add_render_arguments
 
-SOLVES = ("network", "exact_nocs", "network_unrotated_unsqueezed", "true_xz_network_y")
+SOLVES = ("network", "exact_nocs", "network_unrotated_unsqueezed", "true_xz_network_y", "network_final")
 DIRECTIONS = ("toward", "sideways", "away")
 
 
@@ -63,8 +66,18 @@ def summarize_category(records: list[dict], max_rescale: float) -> dict:
     if records and records[0]["category"] == "mug":
         out["handle"] = {d: {"objects": sum(r["handle_direction"] == d for r in records),
                              **yaw_figures([r for r in records if r["handle_direction"] == d])} for d in DIRECTIONS}
+    yaw_errors = [abs(r["yaw_error_deg"]) for r in records if r.get("yaw_error_deg") is not None]
+    if yaw_errors:
+        visible = [abs(r["yaw_error_deg"]) for r in records
+                   if r.get("yaw_error_deg") is not None and r["handle_visible"]]
+        out["yaw_classifier"] = {"abs_error_deg": distribution(yaw_errors),
+                                 "within_10deg": fraction(v <= 10 for v in yaw_errors),
+                                 "handle_visible_within_10deg": fraction(v <= 10 for v in visible),
+                                 "handle_visible": len(visible)}
     for name in SOLVES:
         rows = [r[name] for r in records if name in r]
+        if not rows and name == "network_final":
+            continue
         out[name] = {"objects": len(rows), "solved": fraction(x["solved"] for x in rows),
                      "within_10deg_5cm": fraction(x["within_10deg_5cm"] for x in rows),
                      "rot_deg": distribution([x.get("rot_deg") for x in rows]),
@@ -99,7 +112,12 @@ def report_lines(category: str, s: dict) -> list[str]:
     lines.append(yaw_line("x-z (body pixels)", s))
     for d, h in (s.get("handle") or {}).items():
         lines.append(yaw_line(f"handle {d} (n={h['objects']})", h))
-    for name in SOLVES:
+    if "yaw_classifier" in s:
+        y = s["yaw_classifier"]
+        lines.append(f"  yaw classifier |error| median {_f(y['abs_error_deg']['median'], 1)} deg, within 10 deg "
+                     f"{_f(y['within_10deg'], 2)}; handle visible (n={y['handle_visible']}) within 10 deg "
+                     f"{_f(y['handle_visible_within_10deg'], 2)}")
+    for name in (n for n in SOLVES if n in s):
         e = s[name]
         lines.append(f"  {name:29s} within 10deg/5cm {_f(e['within_10deg_5cm'], 3)}  solved {_f(e['solved'], 3)}"
                      f"  median rot {_f(e['rot_deg']['median'], 2)} deg  trans {_f(e['trans_cm']['median'], 2)} cm"
@@ -118,6 +136,7 @@ def diagnose_category(estimator, category: str, objects: int, split: str, seed: 
     from eval.stereopose.diagnose_objects import diagnose_object
     from eval.stereopose.scene_cache import SceneCache, SceneSource
     from perception import Observation
+    from perception.stereopose.yaw import CANONICAL_CATEGORY
 
     cache = SceneCache(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
                                    render=render))
@@ -136,8 +155,11 @@ def diagnose_category(estimator, category: str, objects: int, split: str, seed: 
                     records.append({"category": category, "instance": o["instance"], "scene": index,
                                     "skipped": net.failures.get(o["slot"], "no crop")})
                     continue
-                data = estimator.correspondences_of(obs, net, by_slot[o["slot"]], use_back=True)
-                rec = diagnose_object(data, o, info["maps"], replace(estimator.solver_config, score_signals=True))
+                b = by_slot[o["slot"]]
+                data = estimator.correspondences_of(obs, net, b, use_back=True)
+                canonical = "yaw_logits" in net.nocs and category == CANONICAL_CATEGORY
+                rec = diagnose_object(data, o, info["maps"], replace(estimator.solver_config, score_signals=True),
+                                      canonical, estimator.solve_crop(obs, net, b) if canonical else None)
                 records.append({"scene": index, **rec})
             index += 1
         return records, {**cache.settings, "cache_dir": str(cache.dir), "scenes": index, "rendered": cache.rendered}

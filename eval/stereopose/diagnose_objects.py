@@ -94,11 +94,21 @@ def with_maps(data: StereoCorrespondences, maps: dict[str, np.ndarray], rows: di
                    **{f"{v}_{s}": maps[f"{v}_{s}"][rows[v]] for v in VIEWS for s in SURFACES})
 
 
-def diagnose_object(data: StereoCorrespondences, o: dict, maps: dict, config: SolverConfig) -> dict:
-    """Every per-object figure of the diagnosis; `data` is the estimator's solver input (back maps included)."""
+def diagnose_object(data: StereoCorrespondences, o: dict, maps: dict, config: SolverConfig,
+                    canonical: bool = False, final=None) -> dict:
+    """Every per-object figure of the diagnosis; `data` is the estimator's solver input (back maps included).
+
+    `canonical`: the network predicts this object's NOCS in the view-canonical frame (bottles and
+    cups always; mugs with the yaw head): the truth is turned to it, and the solves on network
+    NOCS are scored against the canonical pose. `final`: the estimator's own result (with the yaw
+    head, the canonical solve turned back by the classifier's yaw), scored as 'network_final'
+    against the object's pose, with the classifier's yaw error.
+    """
     category, slot = o["category"], o["slot"]
     symmetric = SYMMETRIC[category] or not o["handle_visible"]
-    R_y = rot_y(canonical_yaw(o["R"], o["t"])) if SYMMETRIC[category] else np.eye(3)
+    true_yaw = canonical_yaw(o["R"], o["t"])
+    R_y = rot_y(true_yaw) if SYMMETRIC[category] or canonical else np.eye(3)
+    o_frame = dict(o, R=o["R"] @ R_y)  # the frame the network's NOCS are in
     axis, radius = object_axis(category, o["instance"])
     pred, true, raw, pixels, valid = {}, {}, {}, {}, {}
     for view in VIEWS:
@@ -127,7 +137,12 @@ def diagnose_object(data: StereoCorrespondences, o: dict, maps: dict, config: So
     if category == "mug":
         rec.update(handle_angle_deg=handle_camera_angle_deg(o["R"], o["t"]),
                    handle_direction=handle_direction(o["R"], o["t"]))
-    rec["network"] = pose_errors(solve(data, config), o, symmetric)
+    rec["network"] = pose_errors(solve(data, config), o_frame, symmetric)
+    if final is not None:
+        rec["network_final"] = pose_errors(final, o, symmetric)
+        if "yaw_deg" in final.info:
+            error = (final.info["yaw_deg"] - np.degrees(true_yaw) + 180.0) % 360.0 - 180.0
+            rec.update(yaw_error_deg=float(error), yaw_confidence=final.info.get("yaw_confidence"))
     exact_shape = model_points_nocs(asset_of(o["instance"]))
     ceiling = replace(with_maps(data, raw, {v: unique_rows(pixels[v], valid[v]) for v in VIEWS}, pixels),
                       shape=exact_shape)
@@ -135,13 +150,14 @@ def diagnose_object(data: StereoCorrespondences, o: dict, maps: dict, config: So
     # counterfactual network outputs: yaw and squeeze removed; or the true x-z with the network's y
     if np.isfinite(ratio) and ratio > 0:
         fixed = {k: axis_scaled(rotate_xz(pred[k], yaw, axis), axis, 1.0 / ratio) for k in pred}
-        rec["network_unrotated_unsqueezed"] = pose_errors(solve(with_maps(data, fixed, valid), config), o, symmetric)
+        rec["network_unrotated_unsqueezed"] = pose_errors(solve(with_maps(data, fixed, valid), config), o_frame,
+                                                          symmetric)
     mixed = {}
     for k in pred:
         q = np.array(pred[k])
         q[:, [0, 2]] = true[k][:, [0, 2]]
         mixed[k] = q
-    rec["true_xz_network_y"] = pose_errors(solve(with_maps(data, mixed, valid), config), o, symmetric)
+    rec["true_xz_network_y"] = pose_errors(solve(with_maps(data, mixed, valid), config), o_frame, symmetric)
     return rec
 
 

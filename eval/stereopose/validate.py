@@ -36,7 +36,6 @@ from assets import CATEGORIES, SYMMETRIC
 from eval.records import jsonable
 from eval.stereopose.scene_cache import VALIDATION_SEED, add_render_arguments
 from perception.stereopose.pose_score import SCORES, pose_score
-from perception.stereopose.solver import solve
 from perception.stereopose.solver_types import PoseSolution, SolverConfig
 
 COLUMNS = ("3D25", "3D50", "10deg5cm", "10deg10cm")
@@ -98,7 +97,8 @@ def solve_record(result, o: dict, iou_fn) -> dict:
     rot = float(rotation_error_deg(o["R"], result.R, symmetric))
     trans = float(translation_error_cm(o["t"], result.t))
     signals = {k: result.info[k] for k in ("pnp_inlier_ratio", "left_inlier_ratio", "right_inlier_ratio",
-                                           "triangulation_inlier_ratio", "axis_agreement") if k in result.info}
+                                           "triangulation_inlier_ratio", "axis_agreement", "yaw_confidence")
+               if k in result.info}
     signals["rescale"] = result.info.get("rescale")
     return {"solved": True, "rot_deg": rot, "trans_cm": trans,
             "iou3d": float(iou_fn(o["R"], o["t"], o["extents"], result.R, result.t, result.extents, symmetric)),
@@ -178,9 +178,9 @@ def collect(estimator, category: str, objects: int, seed: int, image_size, spp, 
                     for name in configs:
                         out[name].append({**base, "solved": False, "reason": net.failures.get(o["slot"], "no crop")})
                     continue
-                data = estimator.correspondences_of(obs, net, by_slot[o["slot"]])
                 for name, config in configs.items():
-                    out[name].append({**base, **solve_record(solve(data, config), o, iou_fn)})
+                    result = estimator.solve_crop(obs, net, by_slot[o["slot"]], config)
+                    out[name].append({**base, **solve_record(result, o, iou_fn)})
             index += 1
         return out, {**cache.settings, "cache_dir": str(cache.dir), "scenes": index, "rendered": cache.rendered}
     finally:

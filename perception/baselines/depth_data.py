@@ -57,6 +57,8 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--out-size", type=int, nargs=2, default=(defaults.out_width, defaults.out_height),
                    metavar=("W", "H"), help="stored resolution")
     p.add_argument("--spp", type=int, default=defaults.spp)
+    p.add_argument("--denoise", action=argparse.BooleanOptionalAction, default=defaults.denoise,
+                   help="denoise the RGB view as the env does (default: on)")
     p.add_argument("--objects", type=int, nargs=2, default=defaults.num_objects, metavar=("MIN", "MAX"))
     p.add_argument("--scenes-per-shard", type=int, default=defaults.scenes_per_shard)
     p.add_argument("--instances", type=int, default=None, help="instances per category (default: all)")
@@ -65,7 +67,7 @@ def main(argv: list[str] | None = None) -> dict:
     args = p.parse_args(argv)
     width, height = args.size
     config = FrameConfig(split=args.split, categories=tuple(args.categories), seed=args.seed, width=width,
-                         height=height, fx=args.fx or 600.0 * width / 640, spp=args.spp,
+                         height=height, fx=args.fx or 600.0 * width / 640, spp=args.spp, denoise=args.denoise,
                          num_objects=tuple(args.objects), out_width=args.out_size[0], out_height=args.out_size[1],
                          scenes_per_shard=args.scenes_per_shard, instances=args.instances)
     manifest = generate(config, args.scenes, args.out, args.workers, args.backend, not args.no_progress)

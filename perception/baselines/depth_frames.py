@@ -77,14 +77,12 @@ class FrameWorker:
     """Renders frames; one per process (owns a PyBullet world and an active-stereo renderer)."""
 
     def __init__(self, config: FrameConfig, backend: str | None = None):
-        from envs.mitsuba_scene import RenderConfig
         from physics.world import PhysicsWorld
         from envs.renderer import StereoRenderer
 
         self.config = config
         self.world = PhysicsWorld()
-        self.renderer = StereoRenderer(RenderConfig(width=config.width, height=config.height, spp=config.spp,
-                                                    max_objects=config.max_objects),
+        self.renderer = StereoRenderer(config.render_config(max_objects=config.max_objects),
                                        sensor="active_stereo", backend=backend)
         self.intrinsics = Intrinsics(config.width, config.height, config.fx)
 
@@ -100,7 +98,7 @@ class FrameWorker:
         raw, left = self.renderer.render_sensor_only(spec)      # loads the scene, IR pair + SGBM
         scene = self.renderer.scene
         scene.set_lighting("rgb")
-        linear = scene.render(spec.rig.T_world_left, c.spp, int(spec.seed) % (2**31))
+        linear = self.renderer.rgb_view(spec.rig.T_world_left, int(spec.seed) % (2**31))
         rgb = linear_to_srgb8(linear * exposure_gain(linear))
         frame = downsample_frame(rgb, raw, left.depth, left.instance_mask, spec.rig.intrinsics.K,
                                  c.out_width, c.out_height)

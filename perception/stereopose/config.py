@@ -43,6 +43,11 @@ class ModelConfig(PSPBackboneConfig, PriorHeadConfig):
     """Fourier frequencies of the positional encoding of normalised crop coordinates."""
     back_view: bool = True
     """Ablation A when False: only front-view NOCS is predicted and supervised."""
+    yaw_head: bool = False
+    """Mugs get view-canonical NOCS (turned about y so +z faces the left camera, as bottles and
+    cups) and a classifier over `yaw_bins` bins predicts that turn (perception.stereopose.yaw)."""
+    yaw_bins: int = 36
+    """Bins of the yaw classifier over [-pi, pi)."""
 
 
 @dataclass
@@ -59,6 +64,10 @@ class LossConfig(PriorLossConfig):
     """tau of the soft NOCS correspondence softmax(-||m_l - m_r||^2 / tau) (NOCS units^2)."""
     nocs_smooth_l1_beta: float = 0.0
     """0 = plain L1 (paper); > 0 = smooth L1 with this threshold (SPD used 0.1)."""
+    w_yaw: float = 0.1
+    """Weight of the yaw classifier's cross-entropy (mugs; only with model.yaw_head)."""
+    yaw_sigma_bins: float = 1.0
+    """Width of the von Mises soft yaw targets, in bins."""
 
 
 @dataclass
@@ -146,5 +155,7 @@ def validate_config(config: StereoPoseConfig) -> None:
         raise ValueError(f"model.n_prior_points must be in [1, 1024], got {m.n_prior_points}")
     if m.n_sample_points < 1:
         raise ValueError(f"model.n_sample_points must be >= 1, got {m.n_sample_points}")
+    if m.yaw_head and m.yaw_bins < 4:
+        raise ValueError(f"model.yaw_bins must be >= 4, got {m.yaw_bins}")
     if config.loss.epipolar_temperature <= 0:
         raise ValueError("loss.epipolar_temperature must be > 0")

@@ -22,6 +22,7 @@ from perception.stereopose.config import StereoPoseConfig
 from perception.stereopose.preprocess import (colour_jitter, nearest_source_index, normalize_rgb,
                                               pixels_to_uv, resize_rgb_area, sample_mask_pixels)
 from perception.stereopose.shards import NOCS_DIVISOR, load_shard, read_manifest
+from perception.stereopose.yaw import CANONICAL_CATEGORY, canonicalise_sample
 from perception.training.batches import collate, epochs, make_loader  # noqa: F401  (collate, make_loader: the loader of these samples)
 
 VIEWS = ("left", "right")
@@ -37,7 +38,9 @@ def prepare_sample(arrays: dict[str, np.ndarray], i: int, config: StereoPoseConf
     Returns '{view}_rgb' (3, S', S') float32 normalised, '{view}_uv' (M, 2) crop coords of the sampled
     mask pixels, '{view}_{surface}' (M, 3) float32 NOCS targets there, 'model_points' (1024, 3)
     float32 and the pass-through fields (category, R, t, K, crop boxes, ...). Masks and NOCS are
-    resized by nearest pixel centre, RGB by area, when S' differs from the stored S.
+    resized by nearest pixel centre, RGB by area, when S' differs from the stored S. With
+    `model.yaw_head`, mug targets, model points and R are turned to the canonical yaw and
+    'yaw' (float32, radians) / 'yaw_valid' (bool, mugs only) are added.
     """
     m, d = config.model, config.data
     src = arrays["left_rgb"].shape[1]
@@ -57,6 +60,13 @@ def prepare_sample(arrays: dict[str, np.ndarray], i: int, config: StereoPoseConf
     sample["model_points"] = arrays["model_points"][i].astype(np.float32)
     for key in PASSTHROUGH:
         sample[key] = arrays[key][i]
+    if m.yaw_head:
+        is_mug = int(sample["category"]) == CATEGORIES.index(CANONICAL_CATEGORY)
+        if is_mug:
+            canonicalise_sample(sample, tuple(f"{v}_{s}" for v in VIEWS for s in SURFACES))
+        else:
+            sample["yaw"] = np.float32(0.0)
+        sample["yaw_valid"] = np.bool_(is_mug)
     return sample
 
 

@@ -58,6 +58,11 @@ def rotate_nocs(q: np.ndarray, R_y: np.ndarray, valid: np.ndarray) -> np.ndarray
     return out
 
 
+COMPILE_PX = 100_000
+"""Pixels' worth of path tracing one render-kernel compile costs (measured: a new crop window took
+1.2-1.6 s more than a repeated one, which traced 160 x 160 px at 4 spp in 0.31 s, on 2 loaded cores)."""
+
+
 def window_of(box, width: int, height: int) -> tuple[int, int, int, int] | None:
     """Integer pixel window (x0, y0, w, h) covering a crop box (plus a pixel), clipped to the image."""
     x0, y0 = max(int(np.floor(box.u0)) - 1, 0), max(int(np.floor(box.v0)) - 1, 0)
@@ -66,25 +71,47 @@ def window_of(box, width: int, height: int) -> tuple[int, int, int, int] | None:
     return (x0, y0, x1 - x0, y1 - y0) if x1 > x0 and y1 > y0 else None
 
 
-def merge_windows(windows: list[tuple[int, int, int, int]], overlap: float = 0.6) -> list[tuple[int, int, int, int]]:
-    """The windows, or their bounding window when they fill at least `overlap` of it (one render
-    of a larger window costs less than several overlapping ones)."""
-    if len(windows) < 2:
-        return windows
-    x0 = min(w[0] for w in windows)
-    y0 = min(w[1] for w in windows)
-    x1 = max(w[0] + w[2] for w in windows)
-    y1 = max(w[1] + w[3] for w in windows)
-    if sum(w[2] * w[3] for w in windows) >= overlap * (x1 - x0) * (y1 - y0):
-        return [(x0, y0, x1 - x0, y1 - y0)]
-    return windows
+Window = tuple[int, int, int, int]
+
+
+def _union(a: Window, b: Window) -> Window:
+    x0, y0 = min(a[0], b[0]), min(a[1], b[1])
+    return (x0, y0, max(a[0] + a[2], b[0] + b[2]) - x0, max(a[1] + a[3], b[1] + b[3]) - y0)
+
+
+def plan_windows(windows: list[tuple[Window, int]], compile_px: float = COMPILE_PX) -> list[tuple[Window, set[int]]]:
+    """Render passes covering `windows` ((x0, y0, w, h), view): [(window, views rendered over it)].
+
+    A window's pixel offset and size are constants of the compiled render kernel, so every
+    distinct window costs a kernel compile (about `compile_px` pixels' worth of tracing; the
+    camera pose is not a constant, so both views share one). Pairs are merged into their bounding
+    window, most saving first, while a merge lowers the cost sum(compile_px + |views| * area).
+    """
+    passes = [(w, {v}) for w, v in windows]
+
+    def cost(window: Window, views: set[int]) -> float:
+        return compile_px + len(views) * window[2] * window[3]
+    while len(passes) > 1:
+        best, pair = 0.0, None
+        for i in range(len(passes)):
+            for j in range(i + 1, len(passes)):
+                merged = (_union(passes[i][0], passes[j][0]), passes[i][1] | passes[j][1])
+                saving = cost(*passes[i]) + cost(*passes[j]) - cost(*merged)
+                if saving > best:
+                    best, pair = saving, (i, j, merged)
+        if pair is None:
+            break
+        i, j, merged = pair
+        passes = [p for k, p in enumerate(passes) if k not in (i, j)] + [merged]
+    return passes
 
 
 def object_samples(renderer, spec, scene_index: int, config: DatagenConfig, rng: np.random.Generator) -> list[dict]:
     """Samples of every sufficiently visible object of `spec` (loaded into `renderer`).
 
-    Only the pixel windows under the crops are path traced (a fraction of the frame); the
-    exposure comes from the left windows together, as a camera's auto-exposure would from the frame.
+    Only the pixel windows under the crops are path traced (a fraction of the frame), in the
+    passes `plan_windows` picks; the exposure comes from the left windows together, as a camera's
+    auto-exposure would from the frame.
     """
     rig, scene = spec.rig, renderer.scene
     K, S = rig.intrinsics.K, config.crop_size
@@ -105,10 +132,12 @@ def object_samples(renderer, spec, scene_index: int, config: DatagenConfig, rng:
     scene.set_lighting("rgb")
     canvases = {side: np.zeros((config.height, config.width, 3), np.float32) for side in ("left", "right")}
     seed = int(spec.seed) % (2**31)
-    for v, (side, T_wc) in enumerate((("left", rig.T_world_left), ("right", rig.T_world_right))):
-        windows = [w for w in (window_of(boxes[v], config.width, config.height) for _, boxes in chosen) if w]
-        for n, (x0, y0, w, h) in enumerate(merge_windows(windows)):
-            canvases[side][y0:y0 + h, x0:x0 + w] = scene.render(T_wc, config.spp, seed + 2 * n + v, (x0, y0, w, h))
+    views = (("left", rig.T_world_left), ("right", rig.T_world_right))
+    windows = [(w, v) for _, boxes in chosen for v in range(2) if (w := window_of(boxes[v], config.width, config.height))]
+    for n, ((x0, y0, w, h), rendered) in enumerate(plan_windows(windows)):
+        for v in sorted(rendered):
+            side, T_wc = views[v]
+            canvases[side][y0:y0 + h, x0:x0 + w] = renderer.rgb_view(T_wc, seed + 2 * n + v, (x0, y0, w, h))
     lit = canvases["left"][canvases["left"].any(-1)]
     gain = exposure_gain(lit) if len(lit) else 1.0
     images = {side: linear_to_srgb8(c * gain) for side, c in canvases.items()}
@@ -146,14 +175,12 @@ class SceneWorker:
     """Renders scenes and cuts samples; one per process (owns a PyBullet world and a renderer)."""
 
     def __init__(self, config: DatagenConfig, backend: str | None = None):
-        from envs.mitsuba_scene import RenderConfig
         from envs.renderer import StereoRenderer
         from physics.world import PhysicsWorld
 
         self.config = config
         self.world = PhysicsWorld()
-        self.renderer = StereoRenderer(RenderConfig(width=config.width, height=config.height, spp=config.spp),
-                                       sensor="none", backend=backend)
+        self.renderer = StereoRenderer(config.render_config(), sensor="none", backend=backend)
         self.intrinsics = Intrinsics(config.width, config.height, config.fx)
 
     def scene(self, index: int) -> list[dict]:

@@ -32,8 +32,10 @@ from perception.stereopose.evaluate_nocs import resolve_device
 from perception.stereopose.model import StereoPoseNet
 from perception.stereopose.preprocess import (nearest_source_index, normalize_rgb, pixels_to_uv, resize_rgb_area,
                                               sample_mask_pixels)
+from perception.stereopose.pose_score import pose_score
 from perception.stereopose.solver import solve
-from perception.stereopose.solver_types import PoseSolution, SolverConfig, StereoCorrespondences
+from perception.stereopose.solver_types import PoseSolution, SolveFailure, SolverConfig, StereoCorrespondences
+from perception.stereopose.yaw import CANONICAL_CATEGORY, decanonicalise, decode_yaw
 
 DEFAULT_CHECKPOINT = Path(assets.__file__).resolve().parent / "checkpoints" / "stereopose_cpu"
 """The shipped checkpoint (cpu config)."""
@@ -112,7 +114,8 @@ def prepare_object(obs: Observation, slot: int, category: str, config: StereoPos
 
 @torch.inference_mode()
 def predict_nocs(model: StereoPoseNet, crops: list[ObjectCrop], device: torch.device) -> dict[str, np.ndarray]:
-    """One forward pass over all crops: '{view}_{surface}' (B, M, 3) and 'reconstruction' (B, N, 3)."""
+    """One forward pass over all crops: '{view}_{surface}' (B, M, 3), 'reconstruction' (B, N, 3) and,
+    with the yaw head, 'yaw_logits' (B, K)."""
     def stack(arrays) -> torch.Tensor:
         return torch.from_numpy(np.stack(arrays)).to(device)
 
@@ -120,6 +123,7 @@ def predict_nocs(model: StereoPoseNet, crops: list[ObjectCrop], device: torch.de
                 stack([pixels_to_uv(c.pixels[0]) for c in crops]), stack([pixels_to_uv(c.pixels[1]) for c in crops]),
                 stack([np.int64(CATEGORIES.index(c.category)) for c in crops]))
     keys = [f"{v}_{s}" for v in VIEWS for s in model.surfaces] + ["reconstruction"]
+    keys += ["yaw_logits"] if "yaw_logits" in out else []
     return {k: out[k].float().cpu().numpy() for k in keys}
 
 
@@ -205,6 +209,23 @@ class StereoPoseEstimator(PoseEstimator):
         back = self.solver_config.back_in_stereo if use_back is None else use_back
         return correspondences(net.crops[b], net.nocs, b, obs, self.model.config.model.crop_size, back)
 
+    def solve_crop(self, obs: Observation, net: NetworkPass, b: int,
+                   config: SolverConfig | None = None) -> PoseSolution | SolveFailure:
+        """The pose of crop b: the solver (`config`, default the estimator's) on its correspondences
+        and, for a view-canonical mug (model.yaw_head), the classifier's yaw turned back into the
+        object frame."""
+        config = config or self.solver_config
+        result = solve(self.correspondences_of(obs, net, b), config)
+        if not isinstance(result, PoseSolution) or "yaw_logits" not in net.nocs \
+                or net.crops[b].category != CANONICAL_CATEGORY:
+            return result
+        yaw, confidence = decode_yaw(net.nocs["yaw_logits"][b])
+        result = decanonicalise(result, yaw, net.nocs["reconstruction"][b], config.extents_from)
+        result.info["yaw_confidence"] = confidence
+        if config.mode == "decoupled":  # scores may weigh the classifier's confidence (pose_score)
+            result.score = pose_score(result.info, config.score)
+        return result
+
     def estimate(self, obs: Observation) -> list[PoseEstimate]:
         """Estimates for the slots the solver could pose; the others are in last_report['failures']."""
         start = time.perf_counter()
@@ -214,7 +235,7 @@ class StereoPoseEstimator(PoseEstimator):
         estimates, solver_s = [], {}
         for b, crop in enumerate(net.crops):
             t0 = time.perf_counter()
-            result = solve(self.correspondences_of(obs, net, b), self.solver_config)
+            result = self.solve_crop(obs, net, b)
             solver_s[crop.slot] = time.perf_counter() - t0
             if not isinstance(result, PoseSolution):
                 failures[crop.slot] = result.reason

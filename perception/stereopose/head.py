@@ -89,7 +89,7 @@ class PriorDeformationHead(nn.Module):
     prior (B, N, 3), category (B,)) -> dict with 'deformation', 'reconstruction' (B, N, 3) and
     for each view v in (left, right) and surface s in (front[, back]): '{v}_{s}' (B, M, 3) NOCS
     and 'assign_{v}_{s}' (B, M, N) soft assignment (rows sum to 1; 'logits_{v}_{s}' before the
-    softmax). The deformation sees the instance global
+    softmax), and 'global_{v}' (B, G) the instance global features. The deformation sees the instance global
     feature averaged over both views; each view's assignment sees its own.
     """
 
@@ -110,7 +110,8 @@ class PriorDeformationHead(nn.Module):
         prior_local, prior_global = self.prior(prior)
         deformation = self.deform(prior_local, prior_global, 0.5 * (global_l + global_r), category)
         reconstruction = prior + deformation
-        out = {"deformation": deformation, "reconstruction": reconstruction}
+        out = {"deformation": deformation, "reconstruction": reconstruction,
+               "global_left": global_l, "global_right": global_r}
         for view, local, glob in (("left", local_l, global_l), ("right", local_r, global_r)):
             for surface, logits in self.assign(local, glob, prior_global, category).items():
                 assignment = logits.softmax(dim=-1)

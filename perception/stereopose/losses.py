@@ -5,7 +5,9 @@ them (0.01 / 5.0 / 1.0 / 1e-4 / 0.01 by default) into the total.
 
 Symmetric categories need nothing here: the data generator canonicalises the yaw of bottles and
 cups (rotation about the canonical y axis), so their NOCS targets are consistent between views
-and samples, and plain L1 against the stored maps is the right loss (REFERENCE "SPD").
+and samples, and plain L1 against the stored maps is the right loss (REFERENCE "SPD"). With
+`model.yaw_head` the loader canonicalises mugs too, and a yaw cross-entropy (weight `w_yaw`,
+mug samples only) trains the classifier that undoes it (perception.stereopose.yaw).
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ from torch import nn
 from perception.stereopose.config import LossConfig
 from perception.stereopose.geometry import (crop_to_image, epipolar_distance, fundamental_matrix,
                                             rectified_extrinsics)
+from perception.stereopose.yaw import yaw_loss
 
 
 def squared_distances(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
@@ -123,6 +126,11 @@ class StereoPoseLoss(nn.Module):
             terms["epipolar"] = self.epipolar(out, batch)
         total = (c.w_chamfer * terms["chamfer"] + c.w_nocs * terms["nocs"] + c.w_entropy * terms["entropy"]
                  + c.w_deform * terms["deform"])
+        if "yaw_logits" in out:
+            valid = batch["yaw_valid"]
+            per_sample = yaw_loss(out["yaw_logits"], batch["yaw"], valid, c.yaw_sigma_bins)
+            terms["yaw"] = per_sample.sum() / valid.sum().clamp_min(1)
+            total = total + c.w_yaw * terms["yaw"]
         if active:
             total = total + c.w_epipolar * self.epipolar_scale * terms["epipolar"]
         terms["total"] = total

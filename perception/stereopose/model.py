@@ -20,7 +20,7 @@ from perception.stereopose.attention import ParallaxAttention
 from perception.stereopose.backbone import PSPFeatures
 from perception.stereopose.config import StereoPoseConfig, validate_config
 from perception.stereopose.head import PriorDeformationHead
-from perception.stereopose.layers import crop_to_grid, gather_pixel_features
+from perception.stereopose.layers import crop_to_grid, gather_pixel_features, mlp
 
 
 def category_priors(n_points: int) -> np.ndarray:
@@ -51,6 +51,8 @@ class StereoPoseNet(nn.Module):
         self.head = PriorDeformationHead(m.feature_channels, m.local_dim, m.global_dim, m.head_hidden,
                                          len(CATEGORIES), m.n_prior_points, m.pos_frequencies, m.back_view,
                                          m.deform_init_std)
+        # view-canonical mugs (perception.stereopose.yaw): yaw logits from both views' instance globals
+        self.yaw = mlp([2 * m.global_dim, m.head_hidden[1], m.yaw_bins], last_relu=False) if m.yaw_head else None
         self.register_buffer("priors", torch.from_numpy(category_priors(m.n_prior_points)))
 
     @property
@@ -73,7 +75,8 @@ class StereoPoseNet(nn.Module):
     def forward(self, left_rgb: torch.Tensor, right_rgb: torch.Tensor, left_uv: torch.Tensor,
                 right_uv: torch.Tensor, category: torch.Tensor) -> dict[str, torch.Tensor]:
         """Output dict: '{left,right}_{front,back}' (B, M, 3) NOCS, 'assign_*' (B, M, N),
-        'deformation', 'reconstruction', 'prior' (B, N, 3), and attention extras if on."""
+        'deformation', 'reconstruction', 'prior' (B, N, 3), 'yaw_logits' (B, K) with model.yaw_head,
+        and attention extras if on."""
         b = left_rgb.shape[0]
         for name, uv in (("left_uv", left_uv), ("right_uv", right_uv)):
             if uv.ndim != 3 or uv.shape[0] != b or uv.shape[2] != 2:
@@ -87,6 +90,8 @@ class StereoPoseNet(nn.Module):
         out = self.head(gather_pixel_features(feat_l, grid_l), gather_pixel_features(feat_r, grid_r),
                         grid_l, grid_r, prior, category)
         out["prior"] = prior
+        if self.yaw is not None:
+            out["yaw_logits"] = self.yaw(torch.cat([out["global_left"], out["global_right"]], dim=-1))
         out.update(extras)
         return out
 

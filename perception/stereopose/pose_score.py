@@ -13,7 +13,9 @@ depth rescale), all in [0, 1]:
 - `rescale`: the depth-rescale factor k (|k - 1| large = PnP and stereo disagree on depth);
 - `axis_agreement`: 1 - (angle between the y axes of the PnP rotation and of the RANSAC
   similarity fit of the triangulated matches to their NOCS) / 90 deg, clipped to [0, 1]
-  (0 when that fit fails): stereo geometry against PnP on the axis, where most bad poses err.
+  (0 when that fit fails): stereo geometry against PnP on the axis, where most bad poses err;
+- `yaw_confidence`: view-canonical mugs only (perception.stereopose.yaw), the yaw classifier's
+  probability mass at its decoded yaw; 1 where there is none.
 
 `SCORES` maps a score name to its formula over those signals; `pose_score(signals, name)`.
 """
@@ -66,6 +68,12 @@ def _rescale_agreement(signals: Mapping) -> float:
     return 1.0 if k is None or not np.isfinite(k) else float(np.clip(1.0 - abs(k - 1.0), 0.0, 1.0))
 
 
+def _yaw_confidence(signals: Mapping) -> float:
+    """The yaw classifier's confidence, 1.0 without one."""
+    value = signals.get("yaw_confidence")
+    return 1.0 if value is None or not np.isfinite(value) else float(np.clip(value, 0.0, 1.0))
+
+
 SCORES: dict[str, Callable[[Mapping], float]] = {
     "pnp_inliers": lambda s: float(s["pnp_inlier_ratio"]),
     "right_inliers": lambda s: float(s["right_inlier_ratio"]),
@@ -77,6 +85,8 @@ SCORES: dict[str, Callable[[Mapping], float]] = {
     * float(s["triangulation_inlier_ratio"]),
     "axis_agreement": lambda s: float(s["axis_agreement"]),
     "pnp_axis": lambda s: float(s["pnp_inlier_ratio"]) * float(s["axis_agreement"]),
+    "pnp_yaw": lambda s: float(s["pnp_inlier_ratio"]) * _yaw_confidence(s),
+    "stereo_yaw": lambda s: _geometric_mean(s["left_inlier_ratio"], s["right_inlier_ratio"]) * _yaw_confidence(s),
 }
 """Score name -> formula over the signals (see the module docstring); every value is in [0, 1]."""
 

@@ -63,6 +63,8 @@ def add_common_arguments(p: argparse.ArgumentParser, default_config: str = "cpu"
     p.add_argument("--workers", type=int, default=None, help="DataLoader workers (default: the config's)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--resume", action="store_true", help="continue from OUT/resume/state.pt")
+    p.add_argument("--init", type=Path, default=None, metavar="CHECKPOINT",
+                   help="warm start: initialise the weights that fit from this checkpoint directory")
     p.add_argument("--device", default="auto", help="auto (CUDA when available), cpu, cuda, ...")
     p.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's)")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
@@ -126,7 +128,7 @@ def train_main(command: TrainCommand, argv: list[str] | None = None) -> dict:
     run = TrainRun(config=config, data=args.data, out=args.out, steps=steps, seed=args.seed,
                    device=resolve_device(args.device), val_data=args.val_data, resume=args.resume,
                    progress=not args.no_progress, command=command_line(command.module, argv),
-                   max_seconds=None if args.max_minutes is None else 60.0 * args.max_minutes)
+                   max_seconds=None if args.max_minutes is None else 60.0 * args.max_minutes, init=args.init)
     result = run_training(run, command.build)
     terms = command.summary_terms or tuple(result["final_losses"])
     losses = ", ".join(f"{k} {v:.4g}" for k, v in result["final_losses"].items() if k in terms)

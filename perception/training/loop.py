@@ -24,9 +24,10 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
+from envs.render_settings import generator_render_settings, write_render_settings
 from perception.training.batches import Batch, LossFn, batch_to
-from perception.training.checkpoint import (TRAIN_FILE, CheckpointError, load_config, load_resume_state,
-                                            save_checkpoint, save_resume_state)
+from perception.training.checkpoint import (TRAIN_FILE, CheckpointError, load_config,
+                                            load_resume_state, load_state_dict, save_checkpoint, save_resume_state)
 from perception.training.config import RunConfig, TrainConfig
 from perception.training.log import RunningMeans, append_log, plot_loss_curve, truncate_log
 
@@ -57,6 +58,21 @@ class TrainRun:
     max_seconds: float | None = None
     """Wall-clock limit of this invocation (s): the run ends, logged and checkpointed, after the step
     during which it passes; None = no limit."""
+    init: Path | None = None
+    """Warm start: a checkpoint directory whose model.pt weights initialise every parameter of the
+    same name and shape (the rest keep their fresh initialisation); ignored on resume."""
+
+
+def warm_start(model: nn.Module, directory: Path) -> dict:
+    """Copy the weights of `directory`/model.pt into `model` where name and shape match; returns
+    {"from", "loaded", "fresh"} (parameter names) for train.json."""
+    state = load_state_dict(directory)
+    own = model.state_dict()
+    loaded = {k: v for k, v in state.items() if k in own and own[k].shape == v.shape}
+    if not loaded:
+        raise CheckpointError(f"{directory}: no weight of its model.pt fits this network")
+    model.load_state_dict(loaded, strict=False)
+    return {"from": str(directory), "loaded": len(loaded), "fresh": sorted(set(own) - set(loaded))}
 
 
 @dataclass
@@ -97,9 +113,9 @@ def _check_resume_config(run: TrainRun) -> None:
                               "rerun with the same options or choose a new --out")
 
 
-def _previous_commands(out: Path) -> list[str]:
+def _previous_record(out: Path) -> dict:
     previous = out / TRAIN_FILE
-    return json.loads(previous.read_text()).get("commands", []) if previous.is_file() else []
+    return json.loads(previous.read_text()) if previous.is_file() else {}
 
 
 def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> dict:
@@ -120,9 +136,15 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
         torch.set_rng_state(state["torch_rng"])
         step, seen, elapsed_before = int(state["step"]), int(state["samples_seen"]), float(state["elapsed_s"])
         truncate_log(out / LOG_FILE, step)
-        commands = _previous_commands(out) + commands
-    elif (out / LOG_FILE).exists():
-        (out / LOG_FILE).unlink()
+        previous = _previous_record(out)
+        commands = previous.get("commands", []) + commands
+        if previous.get("init"):
+            parts.info["init"] = previous["init"]
+    else:
+        if (out / LOG_FILE).exists():
+            (out / LOG_FILE).unlink()
+        if run.init is not None:
+            parts.info["init"] = warm_start(model, run.init)
     per_epoch = max(parts.samples_per_epoch, 1)
     batches = parts.batches(math.ceil(seen / per_epoch))
     info = {"command": run.command, "commands": commands, **parts.info, "seed": run.seed,
@@ -140,6 +162,9 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
                   "step_time_s": elapsed / max(step, 1), "final_losses": final, "final_val": last_val,
                   "finished": finished, "stop_reason": "steps" if finished else stop_reason}
         save_checkpoint(out, model, run.config, record)
+        generator = (parts.info.get("data") or {}).get("generator")
+        if generator and "spp" in generator:  # rendered training data: record what the network saw
+            write_render_settings(out, generator_render_settings(generator), "from the training data's generator")
         save_resume_state(out, {"model": model.state_dict(), "optimizer": optimizer.state_dict(),
                                 "torch_rng": torch.get_rng_state(), "step": step, "samples_seen": seen,
                                 "elapsed_s": elapsed})

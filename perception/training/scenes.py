@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 from assets import CATEGORIES
+from envs.mitsuba_scene import RenderConfig
 from envs.scene_sampler import SceneSampling
 
 
@@ -30,8 +31,10 @@ class SceneShardConfig:
     """Render height in pixels."""
     fx: float = 600.0
     """Focal length at the render width (px), as the env."""
-    spp: int = 16
-    """RGB samples per pixel."""
+    spp: int = RenderConfig.spp
+    """RGB samples per pixel (the env's default, so networks train on the views they are run on)."""
+    denoise: bool = RenderConfig.denoise
+    """Denoise the RGB views as the env does (RenderConfig.denoise)."""
     num_objects: tuple[int, int] = (2, 5)
     """Inclusive range of objects per scene."""
     scenes_per_shard: int = 64
@@ -42,6 +45,11 @@ class SceneShardConfig:
     def sampling(self) -> SceneSampling:
         return SceneSampling(categories=tuple(self.categories), split=self.split, num_objects=self.num_objects,
                              instances=self.instances)
+
+    def render_config(self, **fields) -> RenderConfig:
+        """The RenderConfig the generator renders with (the env's defaults but for size, spp and
+        denoising); `fields` adds others (e.g. max_objects)."""
+        return RenderConfig(width=self.width, height=self.height, spp=self.spp, denoise=self.denoise, **fields)
 
     def record(self) -> dict:
         """Every field as JSON-ready values (the manifest's "generator")."""

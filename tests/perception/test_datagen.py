@@ -81,11 +81,14 @@ def test_rerun_resumes_and_regeneration_is_identical(data, tmp_path):
                 np.testing.assert_array_equal(a[key], b[key])
 
 
-def test_merge_windows_takes_the_bounding_window_only_when_it_saves_work():
-    from perception.stereopose.datagen import merge_windows
+def test_plan_windows_merges_only_while_a_compile_costs_more_than_the_extra_pixels():
+    from perception.stereopose.datagen import plan_windows
 
-    overlapping = [(10, 10, 50, 50), (20, 15, 50, 50)]
-    assert merge_windows(overlapping) == [(10, 10, 60, 55)]
-    apart = [(0, 0, 20, 20), (200, 150, 20, 20)]
-    assert merge_windows(apart) == apart
-    assert merge_windows([(1, 2, 3, 4)]) == [(1, 2, 3, 4)]
+    overlapping = [((10, 10, 50, 50), 0), ((20, 15, 50, 50), 0)]
+    assert plan_windows(overlapping, compile_px=1000) == [((10, 10, 60, 55), {0})]
+    apart = [((0, 0, 20, 20), 0), ((400, 300, 20, 20), 1)]
+    assert plan_windows(apart, compile_px=1000) == [((0, 0, 20, 20), {0}), ((400, 300, 20, 20), {1})]
+    # one object's left and right windows: one pass renders both views over their union
+    stereo = [((100, 50, 40, 40), 0), ((80, 50, 40, 40), 1)]
+    assert plan_windows(stereo, compile_px=100_000) == [((80, 50, 60, 40), {0, 1})]
+    assert plan_windows([((1, 2, 3, 4), 1)]) == [((1, 2, 3, 4), {1})]

@@ -76,3 +76,22 @@ def test_resume_refuses_another_config(tmp_path):
     other = LineConfig(name="line", train=TrainConfig(batch_size=BATCH, lr=0.5, log_every=1, checkpoint_every=2))
     with pytest.raises(CheckpointError, match="differs"):
         run_training(run(tmp_path, 4, resume=True, config=other), build)
+
+
+def test_a_checkpoint_records_the_render_settings_of_its_training_data(tmp_path):
+    from envs.render_settings import read_render_settings
+
+    generator = {"width": 320, "height": 240, "spp": 4, "denoise": True}
+
+    def with_data(run: TrainRun) -> ModelTraining:
+        parts = build(run)
+        parts.info = {"data": {"generator": generator}}
+        return parts
+    run_training(run(tmp_path / "new", 2), with_data)
+    settings = read_render_settings(tmp_path / "new")
+    assert settings["spp"] == 4 and settings["denoise"] is True and settings["image_size"] == [320, 240]
+    generator = {"width": 640, "height": 480, "spp": 16}  # data rendered before denoising existed: raw views
+    run_training(run(tmp_path / "old", 2), with_data)
+    assert read_render_settings(tmp_path / "old")["denoise"] is False
+    run_training(run(tmp_path / "none", 2), build)  # no rendered data, no record
+    assert read_render_settings(tmp_path / "none") is None
