@@ -9,6 +9,7 @@ import pytest
     "grasping, grasping.execution, grasping.planner",
     "perception, perception.registry, perception.oracle, perception.stereopose.estimator",
     "perception.baselines.spd_estimator, perception.baselines.keypose_estimator, perception.baselines.depth_completion",
+    "perception.baselines.sgpa_estimator, perception.baselines.train_sgpa",
     "perception.training, perception.training.loop, perception.stereopose.trainer, perception.similarity",
 ])
 def test_lower_packages_do_not_import_eval(modules):

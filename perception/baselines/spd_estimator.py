@@ -10,6 +10,9 @@ Per object: a square crop around the left mask (margin 1.25), the mask pixels wi
 reading back-projected to points (n sampled), the network's NOCS for them, RANSAC + Umeyama to a
 similarity transform, extents from the reconstruction P + D times the scale. Too few depth
 points, or RANSAC giving up, is a miss whose reason is in `last_failures[slot]`.
+
+The SGPA variants (`sgpa_estimator`) are these classes with another network: a subclass sets
+`family`, `config_class`, `network` and `make_command`.
 """
 from __future__ import annotations
 
@@ -49,8 +52,8 @@ def ground_truth_depth(ground_truth: Any, shape: tuple[int, int]) -> np.ndarray:
         elif "depth_gt" in ground_truth:
             depth = ground_truth["depth_gt"]
     if depth is None:
-        raise ValueError("spd_gtdepth needs the env's ground-truth depth: call estimate(obs, ground_truth=info) "
-                         "with info from an env made with ground_truth_maps=True")
+        raise ValueError("the *_gtdepth estimators need the env's ground-truth depth: call "
+                         "estimate(obs, ground_truth=info) with info from an env made with ground_truth_maps=True")
     depth = np.asarray(depth, np.float32)
     if depth.shape != shape:
         raise ValueError(f"ground-truth depth is {depth.shape}, the observation {shape}")
@@ -60,17 +63,26 @@ def ground_truth_depth(ground_truth: Any, shape: tuple[int, int]) -> np.ndarray:
 class SPDEstimator(PoseEstimator):
     """SPD-style estimator on completed or raw sensor depth; see the module docstring."""
 
+    family = "spd"
+    """Prefix of the registered names: {family}_completed, {family}_raw, {family}_gtdepth."""
+    config_class: type[SPDConfig] = SPDConfig
+    """The checkpoint's config.json class."""
+    network = staticmethod(lambda config: SPDNet(config.model))
+    """config -> the (untrained) network the checkpoint's weights load into."""
+    make_command = MAKE_SPD
+    """The command that makes the default checkpoint (named by a CheckpointError)."""
+
     def __init__(self, depth_source: str = "raw", checkpoint: str | Path = SPD_CHECKPOINT,
                  dfnet_checkpoint: str | Path = DFNET_CHECKPOINT, device: str = "auto", seed: int = 0,
                  margin: float = 1.25):
         if depth_source not in DEPTH_SOURCES:
             raise ValueError(f"depth_source must be one of {DEPTH_SOURCES}, got {depth_source!r}")
         if (depth_source == "gt") != self.uses_ground_truth:
-            raise ValueError("use GroundTruthDepthSPD (spd_gtdepth) for ground-truth depth")
+            raise ValueError(f"use {self.family}_gtdepth for ground-truth depth")
         self.depth_source, self.margin, self.seed = depth_source, float(margin), int(seed)
-        self.name = f"spd_{'gtdepth' if depth_source == 'gt' else depth_source}"
+        self.name = f"{self.family}_{'gtdepth' if depth_source == 'gt' else depth_source}"
         self.device = resolve_device(device)
-        self.model, self.config = load_checkpoint(checkpoint, SPDConfig, lambda c: SPDNet(c.model), MAKE_SPD,
+        self.model, self.config = load_checkpoint(checkpoint, self.config_class, self.network, self.make_command,
                                                   self.device)
         self.completer = DepthCompleter(dfnet_checkpoint, device) if depth_source == "completed" else None
         networks = (checkpoint, dfnet_checkpoint) if self.completer else (checkpoint,)

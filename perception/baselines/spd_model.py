@@ -78,13 +78,23 @@ class SPDNet(nn.Module):
         colour = gather_pixel_features(self.backbone(rgb), crop_to_grid(uv, s))
         local, inst_global = self.instance(points, colour)
         prior = self.priors[category]
-        prior_local, prior_global = self.prior(prior)
+        prior_local, prior_global, extra = self.encode_prior(prior, local, points)
         deformation = self.deform(prior_local, prior_global, inst_global, category)
         reconstruction = prior + deformation
         logits = self.assign(local, inst_global, prior_global, category)[SURFACE]
         assignment = logits.softmax(dim=-1)
         return {"nocs": assignment @ reconstruction, "logits": logits, "assign": assignment,
-                "deformation": deformation, "reconstruction": reconstruction, "prior": prior}
+                "deformation": deformation, "reconstruction": reconstruction, "prior": prior, **extra}
+
+    def encode_prior(self, prior: torch.Tensor, local: torch.Tensor,
+                     points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, dict[str, torch.Tensor]]:
+        """(prior local (B, N, L), prior global (B, G), extra outputs) of the prior (B, N, 3).
+
+        SPD encodes the prior alone; `local` (B, n, 2L) and `points` (B, n, 3) of the observed
+        instance are there for models that adapt the prior to it (SGPA, `sgpa_model`).
+        """
+        prior_local, prior_global = self.prior(prior)
+        return prior_local, prior_global, {}
 
     def forward_batch(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         return self(batch["rgb"], batch["uv"], batch["points"], batch["category"])
