@@ -65,3 +65,33 @@ def test_a_known_yaw_and_squeeze_about_the_body_axis_are_measured_and_their_remo
     assert not rec["network"]["within_10deg_5cm"]
     assert rec["network_unrotated_unsqueezed"]["within_10deg_5cm"]
     assert rec["true_xz_network_y"]["within_10deg_5cm"] and rec["exact_nocs"]["within_10deg_5cm"]
+
+
+def test_a_view_canonical_mug_is_scored_in_its_canonical_frame_and_its_final_pose_in_the_object_frame(mug_case):
+    """With the yaw head the network's mug NOCS are view-canonical: exact canonical NOCS score zero
+    error and a correct canonical pose, and the estimator's final pose is scored against the
+    object's own pose with the classifier's yaw error."""
+    from perception.stereopose.datagen import canonical_yaw, rotate_nocs
+    from perception.stereopose.solver import solve
+    from perception.stereopose.yaw import decanonicalise
+    from physics.transforms import rot_y
+
+    data, o, truth = mug_case
+    yaw = canonical_yaw(o["R"], o["t"])
+    R_y = rot_y(yaw)
+    keys = ("left_front", "right_front", "left_back", "right_back")
+    canonical = replace(data, shape=(data.shape - 0.5) @ R_y + 0.5,
+                        **{k: rotate_nocs(getattr(data, k), R_y, getattr(data, k).any(axis=1)) for k in keys})
+    solved = solve(canonical, SolverConfig())
+    wrong_yaw = np.radians(30.0)
+    final = decanonicalise(solved, yaw + wrong_yaw, canonical.shape, "span")
+    rec = diagnose_object(canonical, o, truth, SolverConfig(), canonical=True, final=final)
+    np.testing.assert_allclose(rec["mae_front"], 0, atol=1e-6)
+    assert rec["network"]["within_10deg_5cm"] and rec["network"]["rot_deg"] < 1.0
+    assert rec["yaw_error_deg"] == pytest.approx(30.0, abs=1e-6)
+    assert rec["network_final"]["rot_deg"] == pytest.approx(30.0, abs=1.0)
+    right = diagnose_object(canonical, o, truth, SolverConfig(), canonical=True,
+                            final=decanonicalise(solved, yaw, canonical.shape, "span"))
+    assert right["network_final"]["within_10deg_5cm"] and abs(right["yaw_error_deg"]) < 1e-6
+    # read as an object-frame prediction (no yaw head), the same canonical NOCS are a wrong pose
+    assert diagnose_object(canonical, o, truth, SolverConfig())["network"]["rot_deg"] > 5.0
