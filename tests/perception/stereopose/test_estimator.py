@@ -124,3 +124,54 @@ def test_crops_and_pixel_mapping_with_exact_nocs(source_size):
         assert rotation_error_deg(T[:3, :3], result.R, SYMMETRIC[name]) < 1.0
         assert np.linalg.norm(result.t - T[:3, 3]) < 0.005
         assert abs(result.scale / spec.objects[k].asset.nocs_scale - 1) < 0.02
+
+
+def test_a_yaw_head_estimator_turns_exact_canonical_mug_nocs_back_to_the_true_pose(tmp_path):
+    """Exact view-canonical NOCS of the scene's mug (what a perfect yaw-head network predicts)
+    and yaw logits peaked at the true turn give the object's pose; logits 40 deg off give a pose
+    about 40 deg off (handle visible: the error counts)."""
+    from perception.stereopose.datagen import canonical_yaw, rotate_nocs
+    from perception.stereopose.estimator import NetworkPass
+    from perception.stereopose.yaw import soft_targets
+    from physics.transforms import rot_y
+
+    W, H = 320, 240
+    renderer = StereoRenderer(RenderConfig(width=W, height=H, spp=1, max_objects=4), sensor="none")
+    spec = three_object_scene(small_rig(W, H), seed=0)
+    renderer.scene.load(spec)
+    rig = spec.rig
+    views = [view_truth(renderer.caster, spec.objects, rig.intrinsics, T, with_back=False)
+             for T in (rig.T_world_left, rig.T_world_right)]
+    category = np.full(4, -1)
+    category[:3] = [CATEGORIES.index(o.asset.category) for o in spec.objects]
+    obs = Observation.from_dict({
+        "left_rgb": np.zeros((H, W, 3), np.uint8), "right_rgb": np.zeros((H, W, 3), np.uint8),
+        "depth": np.zeros((H, W), np.float32), "instance_mask": views[0].instance_mask,
+        "instance_mask_right": views[1].instance_mask, "category": category, "K": rig.intrinsics.K,
+        "baseline": rig.baseline, "T_world_camera": rig.T_world_left})
+    k = [o.asset.category for o in spec.objects].index("mug")
+    T = np.linalg.inv(rig.T_world_left) @ spec.objects[k].T_world_object
+    yaw = canonical_yaw(T[:3, :3], T[:3, 3])
+    R_y = rot_y(yaw)
+    torch.manual_seed(0)
+    est = StereoPoseEstimator(save_checkpoint(tmp_path / "yaw", StereoPoseNet(tiny_config("model.yaw_head=true"))),
+                              device="cpu")
+    config = est.model.config
+    S = config.model.crop_size
+    crop = prepare_object(obs, k + 1, "mug", config, 1.25, 256, 0)
+    shape = model_points_nocs(spec.objects[k].asset)
+    nocs = {"reconstruction": ((shape - 0.5) @ R_y + 0.5)[None]}
+    for v, (view, T_wc) in enumerate((("left", rig.T_world_left), ("right", rig.T_world_right))):
+        truth = truth_at_pixels(renderer.caster, spec.objects, rig.intrinsics.K, T_wc,
+                                crop.boxes[v].to_full(crop.pixels[v], S))
+        for surface in ("front", "back"):
+            q = rotate_nocs(getattr(truth, surface).astype(np.float64), R_y, truth.index == k)
+            q[truth.index != k] = np.nan
+            nocs[f"{view}_{surface}"] = q[None]
+    for offset_deg in (0.0, 40.0):
+        logits = torch.log(soft_targets(torch.tensor([yaw + np.radians(offset_deg)]), 36, 1.0)).numpy()
+        result = est.solve_crop(obs, NetworkPass([crop], {**nocs, "yaw_logits": logits}, {}, 0.0), 0)
+        assert isinstance(result, PoseSolution), result.reason
+        assert rotation_error_deg(T[:3, :3], result.R, False) == pytest.approx(offset_deg, abs=1.5)
+        assert np.linalg.norm(result.t - T[:3, 3]) < 0.005
+        assert result.info["yaw_deg"] == pytest.approx(np.degrees(yaw) + offset_deg, abs=1.0)
