@@ -117,13 +117,14 @@ def cpu_config() -> StereoPoseConfig:
 
     128 px crops, ResNet-18 at half width (32) with output stride 16 (layer 4 dilated) + PSP,
     features at stride 4 (32 x 32 rows for the parallax attention), M = N = 256, SPD head widths
-    halved/quartered. About 0.5 s per batch of 16 (forward + backward + Adam) on 2 idle cores, so
-    6000 steps (96k samples, 10-20 epochs of 5-10k samples) take about an hour.
+    halved/quartered, and view-canonical mugs with the yaw classifier (`model.yaw_head`, issue 13;
+    the paper preset keeps the published mug frame). Measured 1.72 s per batch of 16 (forward +
+    backward + Adam, data loading included) on 2 threads, 2.42 s on 1 thread.
     """
     model = ModelConfig(crop_size=128, backbone_width=32, backbone_stride=16, psp_channels=256,
                         decoder_channels=(128, 64), feature_stride=4, feature_channels=32,
                         attention_channels=32, n_prior_points=256, n_sample_points=256,
-                        local_dim=32, global_dim=256, head_hidden=(256, 128))
+                        local_dim=32, global_dim=256, head_hidden=(256, 128), yaw_head=True)
     train = STEREOPOSE_TRAIN(batch_size=16, lr=1e-3, steps=6000, checkpoint_every=500, val_every=500, val_batches=10)
     return StereoPoseConfig(name="cpu", model=model, train=train)
 
