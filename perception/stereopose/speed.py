@@ -13,6 +13,7 @@ import time
 
 import torch
 
+from assets import CATEGORIES
 from perception.stereopose.config import StereoPoseConfig, apply_overrides, get_config
 from perception.stereopose.losses import StereoPoseLoss
 from perception.stereopose.model import StereoPoseNet, count_parameters
@@ -38,6 +39,9 @@ def random_batch(config: StereoPoseConfig, batch_size: int, generator: torch.Gen
     for view in ("left", "right"):
         for surface in ("front", "back"):
             batch[f"{view}_{surface}"] = rand(batch_size, m, 3)
+    if config.model.yaw_head:  # the loader's view-canonical mug fields (perception.stereopose.yaw)
+        batch["yaw"] = (rand(batch_size) * 2 - 1) * torch.pi
+        batch["yaw_valid"] = batch["category"] == CATEGORIES.index("mug")
     return {k: v.to(device) for k, v in batch.items()}
 
 

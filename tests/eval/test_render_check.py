@@ -1,7 +1,7 @@
 """The benchmark warns when a checkpoint was trained on other render settings than the run's."""
 import shutil
 
-from envs.render_settings import BEFORE_ISSUE_14, write_render_settings
+from envs.render_settings import read_render_settings, write_render_settings
 from eval.bench_config import BenchmarkConfig
 from eval.benchmark import check_estimators
 from eval.render_check import render_setting_warnings, run_render_settings, trained_render_settings
@@ -40,5 +40,6 @@ def test_matching_settings_give_no_warning_and_a_missing_record_does(tmp_path):
 def test_stereopose_is_read_from_its_checkpoint_directory():
     estimator = make_estimator("stereopose")
     (settings,) = trained_render_settings(estimator).values()
-    assert settings == BEFORE_ISSUE_14
+    assert settings == read_render_settings(estimator.checkpoint)
+    assert settings["spp"] == 4 and settings["denoise"] is True   # retrained on the env's rendering (issue 13)
     assert trained_render_settings(make_estimator("oracle")) == {}
