@@ -29,10 +29,11 @@ def test_batches_have_the_shapes_the_model_consumes(shard_dir, tiny):
     assert batch["K"].shape == (4, 3, 3) and batch["crop_left"].shape == (4, 3) and batch["baseline"].shape == (4,)
 
 
-def test_sampled_pixels_lie_in_the_mask_and_targets_match_the_stored_maps(shard_dir, tiny):
+def test_sampled_pixels_lie_in_the_mask_and_targets_match_the_stored_maps(shard_dir):
+    """Without the yaw head the targets are the stored maps (with it, mugs are turned: test_yaw)."""
     manifest = read_manifest(shard_dir)
     arrays = load_shard(manifest.shards[0].path, manifest.crop_size)
-    sample = next(iter(ShardDataset(shard_dir, tiny, seed=3, shuffle=False)))
+    sample = next(iter(ShardDataset(shard_dir, tiny_config("model.yaw_head=false"), seed=3, shuffle=False)))
     cols = (sample["right_uv"][:, 0] - 0.5).astype(int)
     rows = (sample["right_uv"][:, 1] - 0.5).astype(int)
     assert arrays["right_mask"][0][rows, cols].all()
@@ -70,7 +71,7 @@ def test_workers_split_the_shards_without_duplicates(shard_dir, tiny):
 
 def test_resizing_keeps_pixels_inside_the_mask(tmp_path):
     root = write_shard_dir(tmp_path / "big", n_samples=2, per_shard=2, crop_size=48, seed=5)
-    config = tiny_config()                 # 32 px model crops from 48 px stored crops
+    config = tiny_config("model.yaw_head=false")   # 32 px model crops from 48 px stored crops (maps as stored)
     manifest = read_manifest(root)
     arrays = load_shard(manifest.shards[0].path, 48)
     idx = nearest_source_index(48, 32)
