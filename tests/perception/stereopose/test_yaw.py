@@ -115,7 +115,7 @@ def test_warm_start_copies_the_fitting_weights_and_names_the_fresh_ones(tmp_path
     from perception.stereopose.checkpoint import save_checkpoint
 
     torch.manual_seed(0)
-    old = StereoPoseNet(tiny_config())
+    old = StereoPoseNet(tiny_config("model.yaw_head=false"))
     save_checkpoint(tmp_path, old)
     torch.manual_seed(1)
     new = StereoPoseNet(tiny_config("model.yaw_head=true"))
