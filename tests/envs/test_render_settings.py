@@ -5,8 +5,8 @@ from pathlib import Path
 import pytest
 
 from envs.mitsuba_scene import RenderConfig
-from envs.render_settings import (BEFORE_ISSUE_14, KEYS, describe, differences, read_render_settings,
-                                  render_settings, write_render_settings)
+from envs.render_settings import (BEFORE_ISSUE_14, KEYS, describe, differences, generator_render_settings,
+                                  read_render_settings, render_settings, write_render_settings)
 
 CHECKPOINTS = sorted((Path(__file__).resolve().parents[2] / "assets" / "checkpoints").iterdir())
 
@@ -36,7 +36,11 @@ def test_round_trip_and_differences(tmp_path):
 @pytest.mark.parametrize("checkpoint", CHECKPOINTS, ids=lambda p: p.name)
 def test_every_shipped_checkpoint_records_the_rendering_of_its_training_data(checkpoint):
     recorded = read_render_settings(checkpoint)
-    assert recorded == BEFORE_ISSUE_14
     generator = json.loads((checkpoint / "train.json").read_text())["data"]["generator"]
     assert recorded["spp"] == generator["spp"] and recorded["image_size"] == [generator["width"], generator["height"]]
-    assert differences(recorded, render_settings(RenderConfig()))  # they predate today's defaults
+    if "denoise" in generator:  # trained after issue 14: written by the training loop, today's defaults
+        assert recorded == generator_render_settings(generator)
+        assert not differences(recorded, render_settings(RenderConfig()))
+    else:                       # they predate today's defaults
+        assert recorded == BEFORE_ISSUE_14
+        assert differences(recorded, render_settings(RenderConfig()))
