@@ -86,14 +86,11 @@ def test_incompatible_checkpoint_is_refused(tiny_checkpoint, tmp_path):
     assert StereoPoseEstimator(no_back, device="cpu", use_back=False).name == "stereopose_noback"
 
 
-@pytest.mark.parametrize("source_size", [None, 96], ids=["direct", "from_96px"])
-def test_crops_and_pixel_mapping_with_exact_nocs(source_size):
-    """The estimator's crops, sampling and crop -> image mapping, fed exact NOCS instead of the
-    network at the sampled pixels, let the solver recover the true poses (also when the crops are
-    cut at another stored size and resized, as for training shards of another crop size)."""
-    W, H = 320, 240
-    renderer = StereoRenderer(RenderConfig(width=W, height=H, spp=1, max_objects=4), sensor="none")
-    spec = three_object_scene(small_rig(W, H), seed=0)
+def masks_only_observation(width: int = 320, height: int = 240):
+    """(renderer, spec, observation) of the three-object test scene: exact instance masks of both
+    views, black images, no depth (the estimator's crop plumbing needs no more)."""
+    renderer = StereoRenderer(RenderConfig(width=width, height=height, spp=1, max_objects=4), sensor="none")
+    spec = three_object_scene(small_rig(width, height), seed=0)
     renderer.scene.load(spec)
     rig = spec.rig
     views = [view_truth(renderer.caster, spec.objects, rig.intrinsics, T, with_back=False)
@@ -101,10 +98,20 @@ def test_crops_and_pixel_mapping_with_exact_nocs(source_size):
     category = np.full(4, -1)
     category[:3] = [CATEGORIES.index(o.asset.category) for o in spec.objects]
     obs = Observation.from_dict({
-        "left_rgb": np.zeros((H, W, 3), np.uint8), "right_rgb": np.zeros((H, W, 3), np.uint8),
-        "depth": np.zeros((H, W), np.float32), "instance_mask": views[0].instance_mask,
+        "left_rgb": np.zeros((height, width, 3), np.uint8), "right_rgb": np.zeros((height, width, 3), np.uint8),
+        "depth": np.zeros((height, width), np.float32), "instance_mask": views[0].instance_mask,
         "instance_mask_right": views[1].instance_mask, "category": category, "K": rig.intrinsics.K,
         "baseline": rig.baseline, "T_world_camera": rig.T_world_left})
+    return renderer, spec, obs
+
+
+@pytest.mark.parametrize("source_size", [None, 96], ids=["direct", "from_96px"])
+def test_crops_and_pixel_mapping_with_exact_nocs(source_size):
+    """The estimator's crops, sampling and crop -> image mapping, fed exact NOCS instead of the
+    network at the sampled pixels, let the solver recover the true poses (also when the crops are
+    cut at another stored size and resized, as for training shards of another crop size)."""
+    renderer, spec, obs = masks_only_observation()
+    rig = spec.rig
     config = get_config("cpu")
     S = config.model.crop_size
     for k, (slot, name) in enumerate(obs.slots()):
@@ -135,20 +142,8 @@ def test_a_yaw_head_estimator_turns_exact_canonical_mug_nocs_back_to_the_true_po
     from perception.stereopose.yaw import soft_targets
     from physics.transforms import rot_y
 
-    W, H = 320, 240
-    renderer = StereoRenderer(RenderConfig(width=W, height=H, spp=1, max_objects=4), sensor="none")
-    spec = three_object_scene(small_rig(W, H), seed=0)
-    renderer.scene.load(spec)
+    renderer, spec, obs = masks_only_observation()
     rig = spec.rig
-    views = [view_truth(renderer.caster, spec.objects, rig.intrinsics, T, with_back=False)
-             for T in (rig.T_world_left, rig.T_world_right)]
-    category = np.full(4, -1)
-    category[:3] = [CATEGORIES.index(o.asset.category) for o in spec.objects]
-    obs = Observation.from_dict({
-        "left_rgb": np.zeros((H, W, 3), np.uint8), "right_rgb": np.zeros((H, W, 3), np.uint8),
-        "depth": np.zeros((H, W), np.float32), "instance_mask": views[0].instance_mask,
-        "instance_mask_right": views[1].instance_mask, "category": category, "K": rig.intrinsics.K,
-        "baseline": rig.baseline, "T_world_camera": rig.T_world_left})
     k = [o.asset.category for o in spec.objects].index("mug")
     T = np.linalg.inv(rig.T_world_left) @ spec.objects[k].T_world_object
     yaw = canonical_yaw(T[:3, :3], T[:3, 3])
