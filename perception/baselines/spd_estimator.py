@@ -10,12 +10,16 @@ Per object: a square crop around the left mask (margin 1.25), the mask pixels wi
 reading back-projected to points (n sampled), the network's NOCS for them, RANSAC + Umeyama to a
 similarity transform, extents from the reconstruction P + D times the scale. Too few depth
 points, or RANSAC giving up, is a miss whose reason is in `last_failures[slot]`.
+`estimate` is `network_pass` (every object in one batch: a `PointsPass` with the sampled pixels,
+points and NOCS) then `fit` per object; the diagnosis (`eval.baselines.diagnose_points`) calls
+the same two steps.
 
 The SGPA variants (`sgpa_estimator`) are these classes with another network: a subclass sets
 `family`, `config_class`, `network` and `make_command`.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -33,13 +37,31 @@ from perception.baselines.spd_config import SPDConfig
 from perception.baselines.spd_data import spd_input
 from perception.baselines.spd_model import SPDNet
 from perception.similarity import SimilarityError, extents_from_reconstruction, nocs_pose, ransac_similarity
-from perception.crops import crop_image, stereo_boxes
+from perception.crops import CropBox, crop_image, stereo_boxes
 
 SPD_CHECKPOINT = CHECKPOINT_ROOT / "spd"
 MAKE_SPD = ("python -m perception.datagen --split train --scenes 2000 --out data/stereopose_train --workers 2 && "
             "python -m perception.baselines.train_spd --config cpu --data data/stereopose_train "
             "--out assets/checkpoints/spd")
 DEPTH_SOURCES = ("completed", "raw", "gt")
+
+
+@dataclass
+class PointsPass:
+    """One network pass over an observation's objects (B of them, batch order = slot order)."""
+
+    objects: list[tuple[int, str]]
+    """(slot, category) of each batch row."""
+    inputs: list[dict[str, np.ndarray]]
+    """`spd_input` of each row: 'points_camera' (n, 3), 'pixels' (n, 2) crop (row, col), ..."""
+    boxes: list[CropBox]
+    """The left crop box of each row."""
+    nocs: np.ndarray
+    """(B, n, 3) predicted NOCS of the points."""
+    reconstruction: np.ndarray
+    """(B, N, 3) P + D."""
+    rng: np.random.Generator
+    """The estimator's generator after the point sampling; the fits draw from it, in row order."""
 
 
 def ground_truth_depth(ground_truth: Any, shape: tuple[int, int]) -> np.ndarray:
@@ -97,19 +119,20 @@ class SPDEstimator(PoseEstimator):
             return self.completer.complete(obs.left_rgb, obs.depth)
         return ground_truth_depth(ground_truth, obs.depth.shape)
 
-    def estimate(self, obs: Observation, ground_truth: Any = None) -> list[PoseEstimate]:
+    def network_pass(self, obs: Observation, ground_truth: Any = None) -> PointsPass:
+        """The network on every object of `obs` (crops, depth points, NOCS); misses go to `last_failures`."""
         self.last_failures = {}
         depth = self.depth_map(obs, ground_truth)
         rng = np.random.default_rng(self.seed)
         s = self.config.model.crop_size
-        inputs, objects = [], []
+        inputs, objects, boxes = [], [], []
         for slot, category in obs.slots():
             mask = obs.instance_mask == slot
-            boxes = stereo_boxes(mask, mask, self.margin)
-            if boxes is None:
+            pair = stereo_boxes(mask, mask, self.margin)
+            if pair is None:
                 self.last_failures[slot] = "empty mask"
                 continue
-            box = boxes[0]
+            box = pair[0]
             sample = spd_input(crop_image(obs.left_rgb, box, s), crop_image(mask.astype(np.uint8), box, s, True) > 0,
                                crop_image(depth.astype(np.float32), box, s, True), box.as_array(), obs.K,
                                self.config, rng)
@@ -120,25 +143,31 @@ class SPDEstimator(PoseEstimator):
             sample["category"] = np.int64(CATEGORIES.index(category))
             inputs.append(sample)
             objects.append((slot, category))
+            boxes.append(box)
         if not inputs:
-            return []
+            return PointsPass([], [], [], np.zeros((0, self.config.model.n_points, 3)), np.zeros((0, 0, 3)), rng)
         batch = {k: v.to(self.device) for k, v in collate(inputs).items()}
         with torch.no_grad():
             out = self.model.forward_batch(batch)
-        nocs, recon = out["nocs"].cpu().numpy(), out["reconstruction"].cpu().numpy()
-        estimates = []
-        for k, (slot, category) in enumerate(objects):
-            try:
-                fit = ransac_similarity(nocs[k], inputs[k]["points_camera"], rng)
-            except SimilarityError as err:
-                self.last_failures[slot] = str(err)
-                continue
-            R, t, scale = nocs_pose(fit)
-            estimates.append(PoseEstimate(slot, category, R, t, extents_from_reconstruction(recon[k], scale),
-                                          score=fit.inlier_ratio,
-                                          extras={"depth_source": self.depth_source, "inlier_ratio": fit.inlier_ratio,
-                                                  "valid_depth_pixels": int(inputs[k]["valid_pixels"])}))
-        return estimates
+        return PointsPass(objects, inputs, boxes, out["nocs"].cpu().numpy(), out["reconstruction"].cpu().numpy(), rng)
+
+    def fit(self, net: PointsPass, k: int) -> PoseEstimate | None:
+        """RANSAC + Umeyama pose of object k of a pass (None, reason in `last_failures`, if it fails)."""
+        slot, category = net.objects[k]
+        try:
+            fit = ransac_similarity(net.nocs[k], net.inputs[k]["points_camera"], net.rng)
+        except SimilarityError as err:
+            self.last_failures[slot] = str(err)
+            return None
+        R, t, scale = nocs_pose(fit)
+        return PoseEstimate(slot, category, R, t, extents_from_reconstruction(net.reconstruction[k], scale),
+                            score=fit.inlier_ratio,
+                            extras={"depth_source": self.depth_source, "inlier_ratio": fit.inlier_ratio,
+                                    "valid_depth_pixels": int(net.inputs[k]["valid_pixels"]), "scale": scale})
+
+    def estimate(self, obs: Observation, ground_truth: Any = None) -> list[PoseEstimate]:
+        net = self.network_pass(obs, ground_truth)
+        return [e for k in range(len(net.objects)) if (e := self.fit(net, k)) is not None]
 
 
 class GroundTruthDepthSPD(SPDEstimator):

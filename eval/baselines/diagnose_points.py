@@ -1,0 +1,228 @@
+"""Why the point-cloud rivals (SPD, SGPA) fail where they fail (issue 15): network NOCS against the truth.
+
+    python -m eval.baselines.diagnose_points --estimator spd_gtdepth --checkpoint assets/checkpoints/spd \
+        --split test --categories mug bottle --objects 60 30 [--seed 0] [--threads 1] \
+        [--out results/spd_diagnose/spd_gtdepth.json]
+
+The figures of StereoPose's diagnosis (`eval.stereopose.diagnose`, whose scene cache and
+statistics this reuses) for the `*_gtdepth` estimators. Per category, env scenes of that category
+alone (seed stream --seed, rendered once and cached under $TGRASP_CACHE_DIR/stereopose_scenes/,
+as the checkpoint's render_settings.json records unless --render-as env, --spp and --render
+FIELD=VALUE override) are taken in order until --objects objects (one count, or one per
+category) with >= --min-pixels first-hit pixels in both views are measured. The network runs
+exactly as the registered estimator does (`network_pass` then `fit`, on the exact depth); the
+truth of each sampled point is the env's front NOCS map cropped as the depth (the training
+target). Printed and written to JSON (with every per-object record and the render settings):
+
+- per-channel NOCS MAE (x, y, z) and per-channel std of the predicted and the true NOCS of an
+  object's points (mean over objects): the collapse figure;
+- x-z spread ratio: predicted over true RMS x-z distance from the axis of revolution (body points);
+- best-fit yaw |theta| about NOCS y: median, quantiles, fraction above 45 deg;
+- mugs: the same, and the estimator's pose, per handle direction (toward / sideways / away);
+- the estimator's pose: fraction within 10 deg / 5 cm and with 3D IoU > 0.5, Umeyama scale over
+  the true scale ||extents||; the same for RANSAC + Umeyama on the true NOCS of the same points
+  ('exact_nocs', the ceiling) and on two counterfactual network outputs (yaw and squeeze removed;
+  true x-z with the network's y).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from assets import CATEGORIES
+from eval.baselines.diagnose_points_object import FITS, diagnose_points_object, truth_in_crop
+from eval.records import jsonable
+from eval.stereopose.diagnose import DIRECTIONS, evaluated_objects, yaw_figures
+from eval.stereopose.diagnose_stats import distribution, fraction
+from eval.stereopose.scene_cache import add_render_arguments
+
+ESTIMATORS = {"spd_gtdepth": "perception.baselines.spd_estimator:SPD_CHECKPOINT",
+              "sgpa_gtdepth": "perception.baselines.sgpa_estimator:SGPA_CHECKPOINT"}
+"""The diagnosable estimators and where their default checkpoint is named."""
+
+
+def diagnose_scene(estimator, obs_dict: dict, info: dict, min_pixels: int) -> list[dict]:
+    """Records of the evaluated objects of one scene (info with 'maps'), in slot order."""
+    from perception import Observation
+
+    obs = Observation.from_dict(obs_dict)
+    net = estimator.network_pass(obs, ground_truth=info)
+    estimates = [estimator.fit(net, k) for k in range(len(net.objects))]  # every row: estimate()'s draws
+    row = {slot: k for k, (slot, _) in enumerate(net.objects)}
+    records = []
+    for o in evaluated_objects(obs_dict, info, min_pixels):
+        slot = o["slot"]
+        if slot not in row:
+            records.append({"category": o["category"], "instance": o["instance"], "slot": slot,
+                            "skipped": estimator.last_failures.get(slot, "no input")})
+            continue
+        k = row[slot]
+        truth, valid = truth_in_crop(info["maps"], net.boxes[k], estimator.config.model.crop_size,
+                                     net.inputs[k]["pixels"], slot)
+        records.append(diagnose_points_object(net.nocs[k], truth, valid, net.inputs[k]["points_camera"], o,
+                                              estimates[k], estimator.last_failures.get(slot),
+                                              net.reconstruction[k], estimator.seed))
+    return records
+
+
+def xyz(rows: list) -> dict | None:
+    """{'x', 'y', 'z'} means over per-object (3,) rows (NaN rows ignored)."""
+    a = np.array(rows, float).reshape(-1, 3)
+    return dict(zip("xyz", np.nanmean(a, axis=0).tolist())) if len(a) else None
+
+
+def fit_summary(rows: list[dict]) -> dict:
+    """Fractions and distributions of one fit's per-object figures."""
+    reasons: dict[str, int] = {}
+    for x in rows:
+        if not x["solved"]:
+            key = re.sub(r"\d+(\.\d+)?", "#", x["reason"])
+            reasons[key] = reasons.get(key, 0) + 1
+    return {"objects": len(rows), "solved": fraction(x["solved"] for x in rows),
+            "within_10deg_5cm": fraction(x["within_10deg_5cm"] for x in rows),
+            "iou3d_above_0.5": fraction(x["iou3d_above_0.5"] for x in rows),
+            **{k: distribution([x.get(k) for x in rows]) for k in ("rot_deg", "trans_cm", "scale_ratio", "iou3d")},
+            "failure_reasons": reasons}
+
+
+def summarize_category(records: list[dict]) -> dict:
+    """The printed figures of one category's measured records."""
+    out: dict = {"objects": len(records), "nocs_mae": xyz([r["mae"] for r in records]),
+                 "nocs_std_pred": xyz([r["std_pred"] for r in records]),
+                 "nocs_std_true": xyz([r["std_true"] for r in records]), **yaw_figures(records)}
+    if records and records[0]["category"] == "mug":
+        out["handle"] = {}
+        for d in DIRECTIONS:
+            sub = [r for r in records if r["handle_direction"] == d]
+            out["handle"][d] = {"objects": len(sub), **yaw_figures(sub), "nocs_mae": xyz([r["mae"] for r in sub]),
+                                "network_within_10deg_5cm": fraction(r["network"]["within_10deg_5cm"] for r in sub),
+                                "network_iou3d_above_0.5": fraction(r["network"]["iou3d_above_0.5"] for r in sub)}
+    for name in FITS:
+        out[name] = fit_summary([r[name] for r in records if name in r])
+    return out
+
+
+def _f(v, digits: int = 3) -> str:
+    return "-" if v is None else f"{v:.{digits}f}"
+
+
+def report_lines(category: str, s: dict) -> list[str]:
+    """Human-readable lines of one category's summary."""
+    lines = [f"== {category}: {s['objects']} objects ({s.get('skipped', 0)} skipped)"]
+    for label, key in (("NOCS MAE", "nocs_mae"), ("std pred", "nocs_std_pred"), ("std true", "nocs_std_true")):
+        m = s[key] or {}
+        lines.append(f"  {label:9s} x {_f(m.get('x'))}  y {_f(m.get('y'))}  z {_f(m.get('z'))}")
+
+    def yaw_line(label: str, y: dict) -> str:
+        a, sp = y["abs_yaw_deg"], y["spread_ratio"]
+        return (f"  {label:22s} spread median {_f(sp['median'], 2)} (q25 {_f(sp['q25'], 2)}, q75 {_f(sp['q75'], 2)})"
+                f"  |yaw| median {_f(a['median'], 1)} (q25 {_f(a['q25'], 1)}, q75 {_f(a['q75'], 1)}) deg,"
+                f" > 45 deg {_f(y['fraction_above_45deg'], 2)}")
+    lines.append(yaw_line("x-z (body points)", s))
+    for d, h in (s.get("handle") or {}).items():
+        lines.append(yaw_line(f"handle {d} (n={h['objects']})", h)
+                     + f"  network 10deg/5cm {_f(h['network_within_10deg_5cm'], 2)}")
+    for name in FITS:
+        e = s[name]
+        lines.append(f"  {name:29s} 10deg/5cm {_f(e['within_10deg_5cm'])}  3D50 {_f(e['iou3d_above_0.5'])}"
+                     f"  solved {_f(e['solved'])}  median rot {_f(e['rot_deg']['median'], 1)} deg"
+                     f"  trans {_f(e['trans_cm']['median'], 2)} cm  scale ratio {_f(e['scale_ratio']['median'])}"
+                     f" (q10 {_f(e['scale_ratio']['q10'])}, q90 {_f(e['scale_ratio']['q90'])})  (n={e['objects']})")
+    lines.append(f"  network failures: {s['network']['failure_reasons']}")
+    return lines
+
+
+def diagnose_category(estimator, category: str, objects: int, split: str, seed: int, image_size, spp,
+                      min_pixels: int, max_scenes: int, render: tuple = ()) -> tuple[list[dict], dict]:
+    """(per-object records, render settings) of one category."""
+    from eval.stereopose.scene_cache import SceneCache, SceneSource
+
+    cache = SceneCache(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
+                                   render=render))
+    records: list[dict] = []
+    index = 0
+    try:
+        while len(records) < objects and index < max_scenes:
+            obs, info = cache.scene(index)
+            records += [{"scene": index, **r} for r in diagnose_scene(estimator, obs, info, min_pixels)]
+            index += 1
+        return records[:objects], {**cache.settings, "cache_dir": str(cache.dir), "scenes": index,
+                                   "rendered": cache.rendered}
+    finally:
+        cache.close()
+
+
+def default_checkpoint(name: str) -> Path:
+    """The estimator's default checkpoint directory."""
+    import importlib
+
+    module, _, attr = ESTIMATORS[name].partition(":")
+    return Path(getattr(importlib.import_module(module), attr))
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(prog="python -m eval.baselines.diagnose_points", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--estimator", default="spd_gtdepth", choices=list(ESTIMATORS))
+    parser.add_argument("--checkpoint", type=Path, default=None, help="default: the estimator's shipped one")
+    parser.add_argument("--split", default="test", choices=("train", "test"))
+    parser.add_argument("--categories", nargs="+", default=["mug", "bottle"], choices=list(CATEGORIES))
+    parser.add_argument("--objects", type=int, nargs="+", default=[60],
+                        help="objects per category: one count for all, or one per --categories entry")
+    parser.add_argument("--seed", type=int, default=0, help="scene seed stream")
+    add_render_arguments(parser)
+    parser.add_argument("--min-pixels", type=int, default=100)
+    parser.add_argument("--max-scenes", type=int, default=2000, help="give up on a category after this many scenes")
+    parser.add_argument("--threads", type=int, default=1, help="torch / drjit threads")
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--out", type=Path, default=None, help="default: results/spd_diagnose/ESTIMATOR.json")
+    args = parser.parse_args(argv)
+    counts = args.objects * len(args.categories) if len(args.objects) == 1 else args.objects
+    if len(counts) != len(args.categories) or min(counts) < 1:
+        parser.error(f"--objects takes one count >= 1 or one per category ({len(args.categories)}), got {args.objects}")
+    out = args.out or Path(f"results/spd_diagnose/{args.estimator}.json")
+    import drjit
+    import torch
+
+    from eval.stereopose.scene_cache import render_choice
+    from perception import make_estimator
+
+    torch.set_num_threads(args.threads)
+    drjit.set_thread_count(args.threads)
+    checkpoint = args.checkpoint or default_checkpoint(args.estimator)
+    estimator = make_estimator(args.estimator, checkpoint=checkpoint, device=args.device)
+    args.spp, render = render_choice(checkpoint, args.spp, args.render, args.render_as == "trained")
+    start = time.perf_counter()
+    result: dict = {"command": "python -m eval.baselines.diagnose_points " + " ".join(argv or sys.argv[1:]),
+                    "estimator": estimator.name, "checkpoint": str(checkpoint), "split": args.split,
+                    "seed": args.seed, "estimator_seed": estimator.seed, "margin": estimator.margin,
+                    "n_points": estimator.config.model.n_points,
+                    "trained_render_settings": estimator.trained_render_settings, "categories": {}}
+    lines: list[str] = []
+    for category, n in zip(args.categories, counts):
+        records, settings = diagnose_category(estimator, category, n, args.split, args.seed, args.image_size,
+                                              args.spp, args.min_pixels, args.max_scenes, render)
+        measured = [r for r in records if "skipped" not in r]
+        summary = {**summarize_category(measured), "skipped": len(records) - len(measured)}
+        result["categories"][category] = {"summary": summary, "render": settings, "records": records}
+        lines += report_lines(category, summary)
+        print("\n".join(report_lines(category, summary)), flush=True)
+    result["wall_s"] = time.perf_counter() - start
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(jsonable(result), indent=1) + "\n")
+    render_config = json.dumps(next(iter(result["categories"].values()))["render"]["render_config"])
+    out.with_suffix(".md").write_text(f"# {estimator.name} diagnosis\n\n`{result['command']}`\n\nCheckpoint "
+                                      f"`{checkpoint}`; render settings: `{render_config}`\n\n```\n"
+                                      + "\n".join(lines) + "\n```\n")
+    print(f"wrote {out} and {out.with_suffix('.md')} ({result['wall_s']:.0f} s)")
+    return result
+
+
+if __name__ == "__main__":
+    main()
