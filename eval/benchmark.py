@@ -39,7 +39,8 @@ from eval.tables import report
 from eval.timings import timing_summary, timing_table
 from perception import CheckpointError, list_estimators
 
-HEADLINE = ("3D25", "3D50", "10deg5cm", "10deg10cm", "rot_err_deg", "trans_err_cm", "n_gt", "n_pred")
+HEADLINE = ("3D25", "3D50", "10deg5cm", "10deg10cm", "recall_10deg5cm", "rot_err_deg", "trans_err_cm", "n_gt",
+            "n_pred")
 """Columns of the per-split summary (the paper's Table I, then mean errors and counts)."""
 
 

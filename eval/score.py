@@ -54,7 +54,7 @@ SPLITS: dict[str, tuple[str, ...]] = {"bottle": ("bottle",), "bottle_cup": ("bot
                                       "mug": ("mug",), "all": CATEGORIES}
 """The paper's Table I category splits plus the overall one."""
 AP_COLUMNS = list(IOU_COLUMNS) + list(POSE_COLUMNS)
-COLUMNS = AP_COLUMNS + ["rot_err_deg", "trans_err_cm", "n_gt", "n_pred", "grasp"]
+COLUMNS = AP_COLUMNS + ["recall_10deg5cm", "rot_err_deg", "trans_err_cm", "n_gt", "n_pred", "grasp"]
 DEFAULT_REFERENCE = "stereopose"
 PROTOCOLS = ("all", "nocs")
 """Scoring protocols; the first is the default."""
@@ -125,8 +125,23 @@ def _mean(values: np.ndarray) -> float:
     return math.fsum(values.tolist()) / len(values) if len(values) else float("nan")
 
 
+def recall_within(table: ErrorTable, sel: np.ndarray, categories, deg: float = 10.0, cm: float = 5.0) -> float:
+    """Percent of the ground truths in `sel` whose own record's prediction is within deg / cm, per
+    category then averaged as mAP is: the 10°5cm AP a perfect ranking would reach (protocol `all`).
+    A score that ranks well closes the gap between this and the AP. NaN without ground truth."""
+    per_cat = []
+    with np.errstate(invalid="ignore"):
+        hit = table.has_pred & within(table.rot_err, deg) & within(table.trans_err, cm)
+    for c in categories:
+        gt = sel & table.has_gt & (table.category == c)
+        if gt.any():
+            per_cat.append(np.sum(gt & hit) / np.sum(gt))
+    return 100.0 * float(np.mean(per_cat)) if per_cat else float("nan")
+
+
 def _row(table: ErrorTable, sel: np.ndarray, aps_by_cat: dict) -> dict:
     row = {col: 100.0 * mean_ap({c: a[col] for c, a in aps_by_cat.items()}) for col in AP_COLUMNS}
+    row["recall_10deg5cm"] = recall_within(table, sel, list(aps_by_cat))
     both = sel & table.has_gt & table.has_pred
     row["rot_err_deg"] = _mean(table.rot_err[both])
     row["trans_err_cm"] = _mean(table.trans_err[both])

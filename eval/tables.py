@@ -17,7 +17,8 @@ PROTOCOL_NOTES = {
 """How each scoring protocol counts (eval.score), printed under every report."""
 
 POSE_HEADERS = [("3D25", "3D25"), ("3D50", "3D50"), ("10deg5cm", "10°5cm"), ("10deg10cm", "10°10cm"),
-                ("3D75", "3D75"), ("5deg2cm", "5°2cm"), ("5deg5cm", "5°5cm"), ("10deg2cm", "10°2cm"),
+                ("recall_10deg5cm", "R10°5cm"), ("3D75", "3D75"), ("5deg2cm", "5°2cm"), ("5deg5cm", "5°5cm"),
+                ("10deg2cm", "10°2cm"),
                 ("oIoU25", "oIoU25"), ("oIoU50", "oIoU50"), ("rot_err_deg", "rot°"), ("trans_err_cm", "trans cm"),
                 ("n_gt", "n_gt"), ("n_pred", "n_pred")]
 """(metrics.json column, printed header): the paper's headline columns first."""
@@ -101,6 +102,7 @@ def report(metrics: dict, markdown: bool = False) -> str:
     note = (f"AP columns in percent (VOC all-point, tied scores as one block; {PROTOCOL_NOTES[protocol]}). "
             "3D = NOCS-protocol IoU (per-axis), oIoU = exact oriented-box IoU; symmetric objects take the max "
             "over 20 rotations about y. rot° / trans cm: mean errors over records with both a ground truth and "
-            "a prediction (the same under both protocols). Grasp: success rate with its Wilson 95 % interval.")
+            "a prediction (the same under both protocols). R10°5cm: percent of ground truths whose own prediction is "
+            "within 10°/5 cm (per category, then averaged), the 10°5cm AP a perfect ranking would reach. Grasp: success rate with its Wilson 95 % interval.")
     parts.append(("_" + note + "_") if markdown else note)
     return "\n".join(parts) + "\n"

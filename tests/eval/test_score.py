@@ -48,6 +48,16 @@ def hand_records():
     return recs
 
 
+def test_recall_is_the_ap_a_perfect_ranking_would_reach():
+    m = score_records(hand_records())
+    a = m["splits"]
+    # bottle: 1 of 2 ground truths within 10 deg / 5 cm (AP 25: the spurious bottle is ranked first)
+    assert a["bottle"]["a"]["recall_10deg5cm"] == pytest.approx(50.0) and a["bottle"]["a"]["10deg5cm"] < 50.0
+    assert a["mug"]["a"]["recall_10deg5cm"] == pytest.approx(100.0)          # 7 deg, 3 cm
+    assert a["all"]["a"]["recall_10deg5cm"] == pytest.approx(75.0)           # per category, then the mean
+    assert a["all"]["stereopose"]["recall_10deg5cm"] == pytest.approx(a["all"]["stereopose"]["10deg5cm"])
+
+
 def test_hand_built_scores():
     m = score_records(hand_records())
     a, ref = m["splits"]["bottle"]["a"], m["splits"]["bottle"]["stereopose"]
