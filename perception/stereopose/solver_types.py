@@ -86,10 +86,13 @@ class SolverConfig:
     'symmetric': s * 2 max |q - 0.5| per axis (SPD's box about the canonical centre)."""
     seed: int = 0
     """Seed of the solver's own generator (pair sampling, Umeyama RANSAC)."""
-    score: str = "pnp_inliers"
-    """Decoupled mode's confidence score, a name of `perception.stereopose.pose_score.SCORES`;
-    on validation scenes (`python -m eval.stereopose.validate`) no other signal ranked good
-    poses better than the PnP inlier ratio. Umeyama mode always scores by its inlier ratio."""
+    score: str = "stereo_yaw"
+    """Decoupled mode's confidence score, a name of `perception.stereopose.pose_score.SCORES`,
+    chosen on validation scenes of train instances (`python -m eval.stereopose.validate`,
+    results/stereopose_validation): for the yaw-head checkpoint the geometric mean of the left and
+    right inlier ratios times the yaw classifier's confidence left the smallest 10deg5cm
+    recall - AP gap (10.7 points against 13.3 for the PnP inlier ratio, the score before).
+    Umeyama mode always scores by its inlier ratio."""
     score_signals: bool = False
     """Measure every pose-score signal (pose_score; ~7 ms per object) even when the score does
     not need them (the validation and diagnosis commands do); the PnP inlier ratio is always kept."""
