@@ -1,4 +1,9 @@
-"""A compact checkpoint export: int8 weights with per-output-channel scales (about 1/4 of fp32).
+"""Compact checkpoint exports: fp16 storage (1/2 of fp32, outputs unchanged to ~1e-3) or int8
+weights with per-output-channel scales (about 1/4 of fp32).
+
+    python -m perception.training.export CHECKPOINT_DIR --format fp16|int8
+
+rewrites CHECKPOINT_DIR/model.pt in place and records the format in its train.json ("stored").
 
 The paper config has 19.4 M parameters (77.5 MB as fp32), over the 25 MB a committed checkpoint
 may take (DESIGN §10), and fp16 (39 MB) is still over. `pack_int8` stores every floating-point
@@ -11,6 +16,9 @@ dict back into an ordinary fp32 state_dict and leaves any other state_dict uncha
 
     packed = pack_int8(model.state_dict())
     state = unpack_state_dict(packed)     # fp32; |w - w'| <= scale / 2 per element
+
+`pack_fp16` stores every fp32 tensor as fp16; `unpack_state_dict` casts fp16 tensors back to fp32
+(every network here computes in fp32, so an fp16 tensor in a shipped state_dict is storage only).
 """
 from __future__ import annotations
 
@@ -53,10 +61,30 @@ def is_packed(state: dict[str, torch.Tensor]) -> bool:
     return MARKER in state
 
 
+def pack_fp16(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """The state_dict with every fp32 tensor stored as fp16 (integer tensors unchanged). ValueError
+    for an int8-packed dict or a finite value beyond fp16's range (65504)."""
+    if is_packed(state):
+        raise ValueError("state dict is int8-packed; fp16 applies to an ordinary state_dict")
+    out = {}
+    for name, tensor in state.items():
+        tensor = tensor.detach().cpu()
+        if tensor.dtype == torch.float32:
+            finite = tensor[torch.isfinite(tensor)]
+            if finite.numel() and float(finite.abs().max()) > 65504.0:
+                raise ValueError(f"{name} holds values beyond fp16's range")
+            tensor = tensor.half()
+        out[name] = tensor.clone()
+    return out
+
+
 def unpack_state_dict(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-    """An ordinary fp32 state_dict from a packed one; any other state_dict is returned unchanged."""
+    """An ordinary fp32 state_dict from a packed (int8) or fp16-stored one; an fp32 state_dict is
+    returned unchanged."""
     if not is_packed(state):
-        return state
+        if not any(t.dtype == torch.float16 for t in state.values()):
+            return state
+        return {k: t.float() if t.dtype == torch.float16 else t for k, t in state.items()}
     out: dict[str, torch.Tensor] = {}
     for name, tensor in state.items():
         if name == MARKER or name.endswith(SCALE_SUFFIX):
@@ -72,3 +100,49 @@ def unpack_state_dict(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]
 def state_bytes(state: dict[str, torch.Tensor]) -> int:
     """Bytes of the tensors' data (the saved file is this plus a small zip overhead)."""
     return sum(t.numel() * t.element_size() for t in state.values())
+
+
+def export_checkpoint(directory, fmt: str) -> tuple[int, int]:
+    """Rewrite directory/model.pt as `fmt` ('fp16' or 'int8') and record it in train.json
+    ("stored"); returns (bytes before, bytes after) of the tensors. ValueError for other formats."""
+    import json
+    from pathlib import Path
+
+    from common.atomic import atomic_write, atomic_write_text
+
+    packers = {"fp16": pack_fp16, "int8": pack_int8}
+    if fmt not in packers:
+        raise ValueError(f"unknown export format {fmt!r}; expected one of {', '.join(packers)}")
+    directory = Path(directory)
+    state = torch.load(directory / "model.pt", map_location="cpu", weights_only=True)
+    if is_packed(state) or any(t.dtype == torch.float16 for t in state.values()):
+        raise ValueError(f"{directory / 'model.pt'} is already exported")
+    packed = packers[fmt](state)
+    atomic_write(directory / "model.pt", lambda p: torch.save(packed, p))
+    train = directory / "train.json"
+    if train.is_file():
+        info = json.loads(train.read_text())
+        info["stored"] = {"fp16": "fp16 (perception.training.export; loaded back as fp32)",
+                          "int8": "int8 per-channel (perception.training.export; loaded back as fp32)"}[fmt]
+        atomic_write_text(train, json.dumps(info, indent=2))
+    return state_bytes(state), state_bytes(packed)
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m perception.training.export", description=__doc__.splitlines()[0])
+    parser.add_argument("checkpoint", help="checkpoint directory holding model.pt")
+    parser.add_argument("--format", choices=("fp16", "int8"), default="fp16")
+    args = parser.parse_args(argv)
+    try:
+        before, after = export_checkpoint(args.checkpoint, args.format)
+    except (ValueError, FileNotFoundError) as err:
+        print(f"error: {err}")
+        return 2
+    print(f"{args.checkpoint}/model.pt: {before / 1e6:.1f} MB -> {after / 1e6:.1f} MB ({args.format})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -5,8 +5,8 @@ import torch
 from perception.stereopose.checkpoint import load_model, save_checkpoint
 from perception.stereopose.config import get_config
 from perception.stereopose.data import ShardDataset, collate
-from perception.training.export import (MARKER, is_packed, pack_int8, quantize_per_channel, state_bytes,
-                                          unpack_state_dict)
+from perception.training.export import (MARKER, export_checkpoint, is_packed, pack_fp16, pack_int8,
+                                          quantize_per_channel, state_bytes, unpack_state_dict)
 from perception.stereopose.model import StereoPoseNet
 from tests.perception.stereopose.conftest import tiny_config
 from tests.perception.stereopose.synthetic_shards import write_shard_dir
@@ -66,3 +66,28 @@ def test_load_model_reads_an_int8_checkpoint_as_fp32(tmp_path, shard_dir):
 def test_paper_config_export_fits_the_checkpoint_limit():
     state = StereoPoseNet(get_config("paper")).state_dict()
     assert state_bytes(state) > 25e6 > state_bytes(pack_int8(state))
+
+
+def test_fp16_storage_halves_the_bytes_and_loads_back_as_fp32_with_the_same_outputs(shard_dir, tmp_path):
+    torch.manual_seed(2)
+    config = tiny_config("model.backbone_width=16")
+    net = StereoPoseNet(config).eval()
+    save_checkpoint(tmp_path / "ckpt", net)
+    (tmp_path / "ckpt" / "train.json").write_text("{}")
+    before, after = export_checkpoint(tmp_path / "ckpt", "fp16")
+    assert after < 0.55 * before
+    stored = torch.load(tmp_path / "ckpt" / "model.pt", weights_only=True)
+    assert {t.dtype for t in stored.values()} <= {torch.float16, torch.int64}
+    assert "fp16" in (tmp_path / "ckpt" / "train.json").read_text()
+    loaded = load_model(tmp_path / "ckpt")
+    assert all(v.dtype == net.state_dict()[k].dtype for k, v in loaded.state_dict().items())
+    assert all(torch.equal(loaded.state_dict()[k], v.float() if v.is_floating_point() else v)
+               for k, v in stored.items())
+    batch = collate(list(ShardDataset(shard_dir, config, seed=0, max_samples=2)))
+    with torch.no_grad():
+        a, b = net.forward_batch(batch), loaded.forward_batch(batch)
+    assert (a["left_front"] - b["left_front"]).abs().max() < 5e-3
+    with pytest.raises(ValueError, match="already exported"):
+        export_checkpoint(tmp_path / "ckpt", "int8")
+    with pytest.raises(ValueError, match="range"):
+        pack_fp16({"w": torch.tensor([1e6])})
