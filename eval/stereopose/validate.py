@@ -100,9 +100,18 @@ def solve_record(result, o: dict, iou_fn) -> dict:
                                            "triangulation_inlier_ratio", "axis_agreement", "yaw_confidence")
                if k in result.info}
     signals["rescale"] = result.info.get("rescale")
-    return {"solved": True, "rot_deg": rot, "trans_cm": trans,
+    return {"solved": True, "rot_deg": rot, "trans_cm": trans, "solver_score": float(result.score),
             "iou3d": float(iou_fn(o["R"], o["t"], o["extents"], result.R, result.t, result.extents, symmetric)),
             "signals": signals}
+
+
+def ranking_score(row: dict, score: str) -> float:
+    """Pose score `score` of a solved row from its signals; the solver's own score where the mode
+    measures none of them (umeyama mode scores by its inlier ratio)."""
+    try:
+        return pose_score(row["signals"], score)
+    except KeyError:
+        return float(row["solver_score"])
 
 
 def ap_table(rows: list[dict], score: str) -> dict:
@@ -113,7 +122,7 @@ def ap_table(rows: list[dict], score: str) -> dict:
     for category in sorted({r["category"] for r in rows}, key=CATEGORIES.index):
         sel = [r for r in rows if r["category"] == category]
         solved = [r for r in sel if r["solved"]]
-        scores = [pose_score(r["signals"], score) for r in solved]
+        scores = [ranking_score(r, score) for r in solved]
         tp = {"3D25": [r["iou3d"] >= 0.25 for r in solved], "3D50": [r["iou3d"] >= 0.5 for r in solved],
               "10deg5cm": [r["rot_deg"] <= 10 and r["trans_cm"] <= 5 for r in solved],
               "10deg10cm": [r["rot_deg"] <= 10 and r["trans_cm"] <= 10 for r in solved]}

@@ -117,3 +117,12 @@ def test_runs_render_as_the_checkpoint_was_trained_unless_told_otherwise(tmp_pat
     spp, overrides = render_choice(tmp_path, 8, ["denoise=true"], True)
     assert spp == 8 and dict(overrides)["denoise"] is True  # explicit settings win
     assert render_choice(tmp_path, None, [], False) == (None, ())
+
+
+def test_umeyama_rows_without_pose_score_signals_rank_by_the_solvers_own_score():
+    rows = [dict(row("bottle", good, 0.5), signals={"rescale": None}, solver_score=s)
+            for good, s in ((True, 0.9), (False, 0.1), (True, 0.8))]
+    for score in ("pnp_inliers", "stereo_yaw"):
+        assert ap_table(rows, score)["bottle"]["10deg5cm"] == pytest.approx(100 * 2 / 3)  # both good ones first
+    rows[1]["solver_score"] = 0.95
+    assert ap_table(rows, "pnp_inliers")["bottle"]["10deg5cm"] < 100 * 2 / 3
