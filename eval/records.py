@@ -25,6 +25,7 @@ second record for the same (scene, estimator, object) ground truth are errors to
 """
 from __future__ import annotations
 
+import gzip
 import json
 import math
 import os
@@ -155,10 +156,11 @@ def validate_record(rec: Any) -> dict:
 
 
 def iter_records(path: str | os.PathLike, check_duplicates: bool = True) -> Iterator[dict]:
-    """Validated records of a JSON Lines file, in file order; raises `RecordError` at the first
-    malformed line (file, line number, field)."""
+    """Validated records of a JSON Lines file (gzip-compressed when its name ends in .gz, as
+    committed results are), in file order; raises `RecordError` at the first malformed line
+    (file, line number, field)."""
     seen: dict[tuple, int] = {}
-    with open(path, "rb") as f:
+    with (gzip.open if str(path).endswith(".gz") else open)(path, "rb") as f:
         for lineno, line in enumerate(f, 1):
             if not line.endswith(b"\n"):
                 raise RecordError("the last line is incomplete (no newline): a crashed writer? "

@@ -1,3 +1,4 @@
+import gzip
 import json
 
 import numpy as np
@@ -34,6 +35,16 @@ def test_round_trip_keeps_extra_fields(tmp_path):
     assert recs[0]["gt"]["R"] == np.eye(3).tolist() and recs[0]["pred"]["score"] == 0.9
     assert recs[1]["error"] == "no detection" and recs[2]["extras"] == {"slot": 3}
     assert recs[0]["grasp"] == {"success": True, "reason": "held"}
+
+
+def test_gzip_records_read_as_the_plain_file_and_name_their_bad_lines(tmp_path):
+    plain = write_lines(tmp_path / "r.jsonl", [good(), good(object=2)])
+    packed = tmp_path / "r.jsonl.gz"
+    packed.write_bytes(gzip.compress(plain.read_bytes()))
+    assert read_records(packed) == read_records(plain)
+    packed.write_bytes(gzip.compress(plain.read_bytes() + b"{not json}\n"))
+    with pytest.raises(RecordError, match="line 3"):
+        read_records(packed)
 
 
 def _bad_line(tmp_path, bad, field, n_before=2):
