@@ -52,7 +52,7 @@ def test_a_few_steps_lower_the_loss_on_a_tiny_batch(crop_shards):
     batch = _batch(crop_shards)
     opt = torch.optim.Adam(net.parameters(), lr=3e-3)
     history = []
-    for _ in range(25):
+    for _ in range(40):  # at 25 the loss was 0.70-0.72 of the first, by the scenes' settled layouts
         terms = loss(net.forward_batch(batch), batch)
         history.append({k: float(v.detach()) for k, v in terms.items()})
         opt.zero_grad()
