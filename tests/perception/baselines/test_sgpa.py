@@ -160,9 +160,6 @@ def test_a_missing_checkpoint_names_the_directory_and_the_command_that_makes_it(
     assert "python -m perception.baselines.train_sgpa --config cpu" in MAKE_SGPA
     with pytest.raises(CheckpointError, match=f"{re.escape(str(tmp_path / 'sgpa'))}.*{re.escape(MAKE_SGPA)}"):
         make_estimator(name, checkpoint=tmp_path / "sgpa", device="cpu")
-    if not SGPA_CHECKPOINT.exists():                       # not trained yet: the default says how to make it
-        with pytest.raises(CheckpointError, match=f"{re.escape(str(SGPA_CHECKPOINT))}.*{re.escape(MAKE_SGPA)}"):
-            make_estimator(name, device="cpu")
 
 
 def _argv(data, out, steps, resume=False):

@@ -2,19 +2,13 @@
 import pytest
 import torch
 
-from perception.baselines.sgpa_estimator import MAKE_SGPA
 from perception.registry import make_estimator
 from perception.training.checkpoint import CHECKPOINT_ROOT, load_state_dict
-
-NOT_TRAINED_YET = {"sgpa": MAKE_SGPA}
-"""Registered checkpoints no session has trained yet: skipped, naming the command, while absent."""
 
 
 @pytest.mark.parametrize("name, checkpoint", [("stereopose", "stereopose_cpu"), ("keypose", "keypose"),
                                               ("spd_completed", "spd"), ("sgpa_completed", "sgpa")])
 def test_each_shipped_checkpoint_loads_through_its_estimator_with_the_stored_weights(name, checkpoint):
-    if checkpoint in NOT_TRAINED_YET and not (CHECKPOINT_ROOT / checkpoint).exists():
-        pytest.skip(f"{CHECKPOINT_ROOT / checkpoint} is not trained yet; make it with `{NOT_TRAINED_YET[checkpoint]}`")
     estimator = make_estimator(name)
     model = estimator.model
     stored = load_state_dict(CHECKPOINT_ROOT / checkpoint)
