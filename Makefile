@@ -33,14 +33,13 @@ demo: install
 	$(PY) -m envs.demo --out out/demo
 
 # The main job: every shipped estimator on the same test scenes, pose and grasp tables.
-# BENCH_RENDER: extra render options; empty = the env's defaults (4 spp + OIDN), which StereoPose's
-# checkpoint was trained on. SPD, DFNet and KeyPose were trained on 16 spp raw renders (their
-# render_settings.json; the benchmark warns): `make bench BENCH_RENDER="--spp 16 --no-denoise"`
-# renders as they were trained until they are retrained (issue 15).
+# BENCH_RENDER: extra render options; empty = the env's defaults (4 spp + OIDN), which StereoPose,
+# KeyPose, SPD and SGPA were trained on. DFNet (inside spd_completed) was trained on 16-spp raw
+# frames (its render_settings.json; the benchmark warns) until it is retrained (issue 15).
 BENCH_SCENES ?= 40
 BENCH_RENDER ?=
 bench: install
-	$(PY) -m eval.benchmark --estimators stereopose spd_completed keypose oracle \
+	$(PY) -m eval.benchmark --estimators stereopose spd_completed sgpa_completed keypose oracle \
 		--split test --scenes $(BENCH_SCENES) --workers $(JOBS) $(BENCH_RENDER) --out out/bench
 
 
