@@ -141,21 +141,18 @@ def report_lines(category: str, s: dict) -> list[str]:
 def diagnose_category(estimator, category: str, objects: int, split: str, seed: int, image_size, spp,
                       min_pixels: int, max_scenes: int, render: tuple = ()) -> tuple[list[dict], dict]:
     """(per-object records, render settings) of one category."""
-    from eval.stereopose.scene_cache import SceneCache, SceneSource
+    from eval.stereopose.scene_cache import SceneSource, scan_scenes
 
-    cache = SceneCache(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
-                                   render=render))
     records: list[dict] = []
-    index = 0
-    try:
-        while len(records) < objects and index < max_scenes:
-            obs, info = cache.scene(index)
-            records += [{"scene": index, **r} for r in diagnose_scene(estimator, obs, info, min_pixels)]
-            index += 1
-        return records[:objects], {**cache.settings, "cache_dir": str(cache.dir), "scenes": index,
-                                   "rendered": cache.rendered}
-    finally:
-        cache.close()
+
+    def per_scene(index: int, obs: dict, info: dict) -> int:
+        found = [{"scene": index, **r} for r in diagnose_scene(estimator, obs, info, min_pixels)]
+        records.extend(found)
+        return len(found)
+
+    settings = scan_scenes(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
+                                       render=render), objects, max_scenes, per_scene)
+    return records[:objects], settings
 
 
 def default_checkpoint(name: str) -> Path:

@@ -134,37 +134,35 @@ def diagnose_category(estimator, category: str, objects: int, split: str, seed: 
                       min_pixels: int, max_scenes: int, render: tuple = ()) -> tuple[list[dict], dict]:
     """(per-object records, render settings) of one category."""
     from eval.stereopose.diagnose_objects import diagnose_object
-    from eval.stereopose.scene_cache import SceneCache, SceneSource
+    from eval.stereopose.scene_cache import SceneSource, scan_scenes
     from perception import Observation
     from perception.stereopose.yaw import CANONICAL_CATEGORY
 
-    cache = SceneCache(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
-                                   render=render))
     records: list[dict] = []
-    index = 0
-    try:
-        while len(records) < objects and index < max_scenes:
-            obs_dict, info = cache.scene(index)
-            obs = Observation.from_dict(obs_dict)
-            net = estimator.run_network(obs)
-            by_slot = {c.slot: b for b, c in enumerate(net.crops)}
-            for o in evaluated_objects(obs_dict, info, min_pixels):
-                if len(records) >= objects:
-                    break
-                if o["slot"] not in by_slot:
-                    records.append({"category": category, "instance": o["instance"], "scene": index,
-                                    "skipped": net.failures.get(o["slot"], "no crop")})
-                    continue
-                b = by_slot[o["slot"]]
-                data = estimator.correspondences_of(obs, net, b, use_back=True)
-                canonical = "yaw_logits" in net.nocs and category == CANONICAL_CATEGORY
-                rec = diagnose_object(data, o, info["maps"], replace(estimator.solver_config, score_signals=True),
-                                      canonical, estimator.solve_crop(obs, net, b) if canonical else None)
-                records.append({"scene": index, **rec})
-            index += 1
-        return records, {**cache.settings, "cache_dir": str(cache.dir), "scenes": index, "rendered": cache.rendered}
-    finally:
-        cache.close()
+
+    def per_scene(index: int, obs_dict: dict, info: dict) -> int:
+        obs = Observation.from_dict(obs_dict)
+        net = estimator.run_network(obs)
+        by_slot = {c.slot: b for b, c in enumerate(net.crops)}
+        before = len(records)
+        for o in evaluated_objects(obs_dict, info, min_pixels):
+            if len(records) >= objects:
+                break
+            if o["slot"] not in by_slot:
+                records.append({"category": category, "instance": o["instance"], "scene": index,
+                                "skipped": net.failures.get(o["slot"], "no crop")})
+                continue
+            b = by_slot[o["slot"]]
+            data = estimator.correspondences_of(obs, net, b, use_back=True)
+            canonical = "yaw_logits" in net.nocs and category == CANONICAL_CATEGORY
+            rec = diagnose_object(data, o, info["maps"], replace(estimator.solver_config, score_signals=True),
+                                  canonical, estimator.solve_crop(obs, net, b) if canonical else None)
+            records.append({"scene": index, **rec})
+        return len(records) - before
+
+    settings = scan_scenes(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
+                                       render=render), objects, max_scenes, per_scene)
+    return records, settings
 
 
 def main(argv: list[str] | None = None) -> dict:

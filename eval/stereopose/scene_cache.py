@@ -17,6 +17,7 @@ import hashlib
 import json
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -150,6 +151,23 @@ class SceneCache:
 
     def close(self) -> None:
         self.env.close()
+
+
+def scan_scenes(source: SceneSource, objects: int, max_scenes: int,
+                per_scene: Callable[[int, dict, dict], int]) -> dict:
+    """Calls per_scene(index, observation dict, info) -> objects it measured on the cached scenes
+    0, 1, ... of `source` until `objects` objects or `max_scenes` scenes; returns the render
+    settings with the cache's facts (cache_dir, scenes, rendered)."""
+    cache = SceneCache(source)
+    count, index = 0, 0
+    try:
+        while count < objects and index < max_scenes:
+            obs, info = cache.scene(index)
+            count += per_scene(index, obs, info)
+            index += 1
+        return {**cache.settings, "cache_dir": str(cache.dir), "scenes": index, "rendered": cache.rendered}
+    finally:
+        cache.close()
 
 
 def save_scene(path: Path, obs: dict, info: dict) -> None:

@@ -162,7 +162,7 @@ def collect(estimator, category: str, objects: int, seed: int, image_size, spp, 
     """Per grid point, one record per validation object of `category`; and the render settings."""
     from eval.iou import iou_3d
     from eval.stereopose.diagnose import evaluated_objects
-    from eval.stereopose.scene_cache import SceneCache, SceneSource
+    from eval.stereopose.scene_cache import SceneSource, scan_scenes
     from perception import Observation
 
     def iou_fn(Rg, tg, eg, Rp, tp, ep, sym):
@@ -170,30 +170,31 @@ def collect(estimator, category: str, objects: int, seed: int, image_size, spp, 
 
     configs = {point_name(p): replace(estimator.solver_config, score_signals=True, **p) for p in points}
     out: dict[str, list[dict]] = {name: [] for name in configs}
-    cache = SceneCache(SceneSource("train", (category,), seed, tuple(image_size), spp, render=render))
-    count, index = 0, 0
-    try:
-        while count < objects and index < max_scenes:
-            obs_dict, info = cache.scene(index)
-            obs = Observation.from_dict(obs_dict)
-            net = estimator.run_network(obs)
-            by_slot = {c.slot: b for b, c in enumerate(net.crops)}
-            for o in evaluated_objects(obs_dict, info, min_pixels):
-                if count >= objects:
-                    break
-                count += 1
-                base = {"category": category, "scene": index, "slot": o["slot"], "instance": o["instance"]}
-                if o["slot"] not in by_slot:
-                    for name in configs:
-                        out[name].append({**base, "solved": False, "reason": net.failures.get(o["slot"], "no crop")})
-                    continue
-                for name, config in configs.items():
-                    result = estimator.solve_crop(obs, net, by_slot[o["slot"]], config)
-                    out[name].append({**base, **solve_record(result, o, iou_fn)})
-            index += 1
-        return out, {**cache.settings, "cache_dir": str(cache.dir), "scenes": index, "rendered": cache.rendered}
-    finally:
-        cache.close()
+    count = 0
+
+    def per_scene(index: int, obs_dict: dict, info: dict) -> int:
+        nonlocal count
+        obs = Observation.from_dict(obs_dict)
+        net = estimator.run_network(obs)
+        by_slot = {c.slot: b for b, c in enumerate(net.crops)}
+        before = count
+        for o in evaluated_objects(obs_dict, info, min_pixels):
+            if count >= objects:
+                break
+            count += 1
+            base = {"category": category, "scene": index, "slot": o["slot"], "instance": o["instance"]}
+            if o["slot"] not in by_slot:
+                for name in configs:
+                    out[name].append({**base, "solved": False, "reason": net.failures.get(o["slot"], "no crop")})
+                continue
+            for name, config in configs.items():
+                result = estimator.solve_crop(obs, net, by_slot[o["slot"]], config)
+                out[name].append({**base, **solve_record(result, o, iou_fn)})
+        return count - before
+
+    settings = scan_scenes(SceneSource("train", (category,), seed, tuple(image_size), spp, render=render),
+                           objects, max_scenes, per_scene)
+    return out, settings
 
 
 def markdown(tables: dict, score: str, point: str, default_point: str, default_score: str) -> str:
