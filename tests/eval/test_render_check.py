@@ -1,4 +1,5 @@
 """The benchmark warns when a checkpoint was trained on other render settings than the run's."""
+import re
 import shutil
 
 from envs.render_settings import read_render_settings, write_render_settings
@@ -14,11 +15,14 @@ def test_run_settings_follow_the_benchmark_config():
     assert s["spp"] == 16 and s["denoise"] is False and s["image_size"] == [320, 240]
 
 
-def test_keypose_on_the_old_rendering_warns_once_naming_both_settings(capsys):
-    check_estimators(BenchmarkConfig(estimators=("keypose", "oracle"), spp=8, denoise=True))
+def test_keypose_on_another_rendering_warns_once_naming_both_settings(capsys):
+    trained = read_render_settings(KEYPOSE_CHECKPOINT)
+    spp, denoise = 2 * trained["spp"] + 1, not trained["denoise"]
+    check_estimators(BenchmarkConfig(estimators=("keypose", "oracle"), spp=spp, denoise=denoise))
     lines = [l for l in capsys.readouterr().err.splitlines() if l.startswith("warning")]
     assert len(lines) == 1 and "'keypose'" in lines[0]
-    assert "spp=16" in lines[0] and "denoise=False" in lines[0] and "spp=8" in lines[0] and "denoise=True" in lines[0]
+    for text in (f"spp={trained['spp']}", f"denoise={trained['denoise']}", f"spp={spp}", f"denoise={denoise}"):
+        assert re.search(rf"(?<![\w]){text}\b", lines[0]), text     # not ir_spp=...
 
 
 def test_matching_settings_give_no_warning_and_a_missing_record_does(tmp_path):
