@@ -102,7 +102,8 @@ def report(metrics: dict, markdown: bool = False) -> str:
     note = (f"AP columns in percent (VOC all-point, tied scores as one block; {PROTOCOL_NOTES[protocol]}). "
             "3D = NOCS-protocol IoU (per-axis), oIoU = exact oriented-box IoU; symmetric objects take the max "
             "over 20 rotations about y. rot° / trans cm: mean errors over records with both a ground truth and "
-            "a prediction (the same under both protocols). R10°5cm: percent of ground truths whose own prediction is "
-            "within 10°/5 cm (per category, then averaged), the 10°5cm AP a perfect ranking would reach. Grasp: success rate with its Wilson 95 % interval.")
+            "a prediction (the same under both protocols). R10°5cm: percent of ground truths whose own prediction "
+            "is within 10°/5 cm (per category, then averaged), the 10°5cm AP a perfect ranking would reach. "
+            "Grasp: success rate with its Wilson 95 % interval.")
     parts.append(("_" + note + "_") if markdown else note)
     return "\n".join(parts) + "\n"
