@@ -37,14 +37,12 @@ import numpy as np
 
 from assets import CATEGORIES
 from eval.baselines.diagnose_points_object import FITS, diagnose_points_object, truth_in_crop
-from eval.records import jsonable
-from eval.stereopose.diagnose import DIRECTIONS, evaluated_objects, yaw_figures
+from eval.stereopose.diagnose import DIRECTIONS, evaluated_objects, fmt, object_counts, write_report, yaw_figures
 from eval.stereopose.diagnose_stats import distribution, fraction
 from eval.stereopose.scene_cache import add_render_arguments
 
-ESTIMATORS = {"spd_gtdepth": "perception.baselines.spd_estimator:SPD_CHECKPOINT",
-              "sgpa_gtdepth": "perception.baselines.sgpa_estimator:SGPA_CHECKPOINT"}
-"""The diagnosable estimators and where their default checkpoint is named."""
+ESTIMATORS = ("spd_gtdepth", "sgpa_gtdepth")
+"""The diagnosable estimators."""
 
 
 def diagnose_scene(estimator, obs_dict: dict, info: dict, min_pixels: int) -> list[dict]:
@@ -108,32 +106,28 @@ def summarize_category(records: list[dict]) -> dict:
     return out
 
 
-def _f(v, digits: int = 3) -> str:
-    return "-" if v is None else f"{v:.{digits}f}"
-
-
 def report_lines(category: str, s: dict) -> list[str]:
     """Human-readable lines of one category's summary."""
     lines = [f"== {category}: {s['objects']} objects ({s.get('skipped', 0)} skipped)"]
     for label, key in (("NOCS MAE", "nocs_mae"), ("std pred", "nocs_std_pred"), ("std true", "nocs_std_true")):
         m = s[key] or {}
-        lines.append(f"  {label:9s} x {_f(m.get('x'))}  y {_f(m.get('y'))}  z {_f(m.get('z'))}")
+        lines.append(f"  {label:9s} x {fmt(m.get('x'))}  y {fmt(m.get('y'))}  z {fmt(m.get('z'))}")
 
     def yaw_line(label: str, y: dict) -> str:
         a, sp = y["abs_yaw_deg"], y["spread_ratio"]
-        return (f"  {label:22s} spread median {_f(sp['median'], 2)} (q25 {_f(sp['q25'], 2)}, q75 {_f(sp['q75'], 2)})"
-                f"  |yaw| median {_f(a['median'], 1)} (q25 {_f(a['q25'], 1)}, q75 {_f(a['q75'], 1)}) deg,"
-                f" > 45 deg {_f(y['fraction_above_45deg'], 2)}")
+        return (f"  {label:22s} spread median {fmt(sp['median'], 2)} (q25 {fmt(sp['q25'], 2)}, q75 {fmt(sp['q75'], 2)})"
+                f"  |yaw| median {fmt(a['median'], 1)} (q25 {fmt(a['q25'], 1)}, q75 {fmt(a['q75'], 1)}) deg,"
+                f" > 45 deg {fmt(y['fraction_above_45deg'], 2)}")
     lines.append(yaw_line("x-z (body points)", s))
     for d, h in (s.get("handle") or {}).items():
         lines.append(yaw_line(f"handle {d} (n={h['objects']})", h)
-                     + f"  network 10deg/5cm {_f(h['network_within_10deg_5cm'], 2)}")
+                     + f"  network 10deg/5cm {fmt(h['network_within_10deg_5cm'], 2)}")
     for name in FITS:
         e = s[name]
-        lines.append(f"  {name:29s} 10deg/5cm {_f(e['within_10deg_5cm'])}  3D50 {_f(e['iou3d_above_0.5'])}"
-                     f"  solved {_f(e['solved'])}  median rot {_f(e['rot_deg']['median'], 1)} deg"
-                     f"  trans {_f(e['trans_cm']['median'], 2)} cm  scale ratio {_f(e['scale_ratio']['median'])}"
-                     f" (q10 {_f(e['scale_ratio']['q10'])}, q90 {_f(e['scale_ratio']['q90'])})  (n={e['objects']})")
+        lines.append(f"  {name:29s} 10deg/5cm {fmt(e['within_10deg_5cm'])}  3D50 {fmt(e['iou3d_above_0.5'])}"
+                     f"  solved {fmt(e['solved'])}  median rot {fmt(e['rot_deg']['median'], 1)} deg"
+                     f"  trans {fmt(e['trans_cm']['median'], 2)} cm  scale ratio {fmt(e['scale_ratio']['median'])}"
+                     f" (q10 {fmt(e['scale_ratio']['q10'])}, q90 {fmt(e['scale_ratio']['q90'])})  (n={e['objects']})")
     lines.append(f"  network failures: {s['network']['failure_reasons']}")
     return lines
 
@@ -155,18 +149,10 @@ def diagnose_category(estimator, category: str, objects: int, split: str, seed: 
     return records[:objects], settings
 
 
-def default_checkpoint(name: str) -> Path:
-    """The estimator's default checkpoint directory."""
-    import importlib
-
-    module, _, attr = ESTIMATORS[name].partition(":")
-    return Path(getattr(importlib.import_module(module), attr))
-
-
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(prog="python -m eval.baselines.diagnose_points", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--estimator", default="spd_gtdepth", choices=list(ESTIMATORS))
+    parser.add_argument("--estimator", default="spd_gtdepth", choices=ESTIMATORS)
     parser.add_argument("--checkpoint", type=Path, default=None, help="default: the estimator's shipped one")
     parser.add_argument("--split", default="test", choices=("train", "test"))
     parser.add_argument("--categories", nargs="+", default=["mug", "bottle"], choices=list(CATEGORIES))
@@ -180,9 +166,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--out", type=Path, default=None, help="default: results/spd_diagnose/ESTIMATOR.json")
     args = parser.parse_args(argv)
-    counts = args.objects * len(args.categories) if len(args.objects) == 1 else args.objects
-    if len(counts) != len(args.categories) or min(counts) < 1:
-        parser.error(f"--objects takes one count >= 1 or one per category ({len(args.categories)}), got {args.objects}")
+    counts = object_counts(parser, args.objects, args.categories)
     out = args.out or Path(f"results/spd_diagnose/{args.estimator}.json")
     import drjit
     import torch
@@ -190,9 +174,12 @@ def main(argv: list[str] | None = None) -> dict:
     from eval.stereopose.scene_cache import render_choice
     from perception import make_estimator
 
+    from perception.baselines.sgpa_estimator import SGPA_CHECKPOINT
+    from perception.baselines.spd_estimator import SPD_CHECKPOINT
+
     torch.set_num_threads(args.threads)
     drjit.set_thread_count(args.threads)
-    checkpoint = args.checkpoint or default_checkpoint(args.estimator)
+    checkpoint = args.checkpoint or {"spd_gtdepth": SPD_CHECKPOINT, "sgpa_gtdepth": SGPA_CHECKPOINT}[args.estimator]
     estimator = make_estimator(args.estimator, checkpoint=checkpoint, device=args.device)
     args.spp, render = render_choice(checkpoint, args.spp, args.render, args.render_as == "trained")
     start = time.perf_counter()
@@ -208,16 +195,13 @@ def main(argv: list[str] | None = None) -> dict:
         measured = [r for r in records if "skipped" not in r]
         summary = {**summarize_category(measured), "skipped": len(records) - len(measured)}
         result["categories"][category] = {"summary": summary, "render": settings, "records": records}
-        lines += report_lines(category, summary)
-        print("\n".join(report_lines(category, summary)), flush=True)
+        category_lines = report_lines(category, summary)
+        lines += category_lines
+        print("\n".join(category_lines), flush=True)
     result["wall_s"] = time.perf_counter() - start
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(jsonable(result), indent=1) + "\n")
     render_config = json.dumps(next(iter(result["categories"].values()))["render"]["render_config"])
-    out.with_suffix(".md").write_text(f"# {estimator.name} diagnosis\n\n`{result['command']}`\n\nCheckpoint "
-                                      f"`{checkpoint}`; render settings: `{render_config}`\n\n```\n"
-                                      + "\n".join(lines) + "\n```\n")
-    print(f"wrote {out} and {out.with_suffix('.md')} ({result['wall_s']:.0f} s)")
+    write_report(out, result, f"{estimator.name} diagnosis",
+                 f"Checkpoint `{checkpoint}`; render settings: `{render_config}`", lines)
     return result
 
 

@@ -94,8 +94,26 @@ def summarize_category(records: list[dict], max_rescale: float) -> dict:
     return out
 
 
-def _f(v, digits: int = 3) -> str:
+def fmt(v, digits: int = 3) -> str:
+    """A figure with `digits` decimals, '-' for None."""
     return "-" if v is None else f"{v:.{digits}f}"
+
+
+def object_counts(parser: argparse.ArgumentParser, objects: list[int], categories: list[str]) -> list[int]:
+    """--objects as one count per category (one count for all, or one each); a parser error otherwise."""
+    counts = objects * len(categories) if len(objects) == 1 else objects
+    if len(counts) != len(categories) or min(counts) < 1:
+        parser.error(f"--objects takes one count >= 1 or one per category ({len(categories)}), got {objects}")
+    return counts
+
+
+def write_report(out: Path, result: dict, title: str, header: str, lines: list[str]) -> None:
+    """result as JSON at `out`, and the printed lines under `title` and `header` at out with .md."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(jsonable(result), indent=1) + "\n")
+    out.with_suffix(".md").write_text(f"# {title}\n\n`{result['command']}`\n\n{header}\n\n```\n"
+                                      + "\n".join(lines) + "\n```\n")
+    print(f"wrote {out} and {out.with_suffix('.md')} ({result['wall_s']:.0f} s)")
 
 
 def report_lines(category: str, s: dict) -> list[str]:
@@ -103,29 +121,29 @@ def report_lines(category: str, s: dict) -> list[str]:
     lines = [f"== {category}: {s['objects']} objects"]
     for surface in ("front", "back"):
         m = s[f"nocs_mae_{surface}"] or {}
-        lines.append(f"  NOCS MAE {surface:5s}  x {_f(m.get('x'))}  y {_f(m.get('y'))}  z {_f(m.get('z'))}")
+        lines.append(f"  NOCS MAE {surface:5s}  x {fmt(m.get('x'))}  y {fmt(m.get('y'))}  z {fmt(m.get('z'))}")
 
     def yaw_line(label: str, y: dict) -> str:
         a, sp = y["abs_yaw_deg"], y["spread_ratio"]
-        return (f"  {label:22s} spread median {_f(sp['median'], 2)} (q25 {_f(sp['q25'], 2)}, q75 {_f(sp['q75'], 2)})"
-                f"  |yaw| median {_f(a['median'], 1)} deg, > 45 deg {_f(y['fraction_above_45deg'], 2)}")
+        return (f"  {label:22s} spread median {fmt(sp['median'], 2)} (q25 {fmt(sp['q25'], 2)}, q75 {fmt(sp['q75'], 2)})"
+                f"  |yaw| median {fmt(a['median'], 1)} deg, > 45 deg {fmt(y['fraction_above_45deg'], 2)}")
     lines.append(yaw_line("x-z (body pixels)", s))
     for d, h in (s.get("handle") or {}).items():
         lines.append(yaw_line(f"handle {d} (n={h['objects']})", h))
     if "yaw_classifier" in s:
         y = s["yaw_classifier"]
-        lines.append(f"  yaw classifier |error| median {_f(y['abs_error_deg']['median'], 1)} deg, within 10 deg "
-                     f"{_f(y['within_10deg'], 2)}; handle visible (n={y['handle_visible']}) within 10 deg "
-                     f"{_f(y['handle_visible_within_10deg'], 2)}")
+        lines.append(f"  yaw classifier |error| median {fmt(y['abs_error_deg']['median'], 1)} deg, within 10 deg "
+                     f"{fmt(y['within_10deg'], 2)}; handle visible (n={y['handle_visible']}) within 10 deg "
+                     f"{fmt(y['handle_visible_within_10deg'], 2)}")
     for name in (n for n in SOLVES if n in s):
         e = s[name]
-        lines.append(f"  {name:29s} within 10deg/5cm {_f(e['within_10deg_5cm'], 3)}  solved {_f(e['solved'], 3)}"
-                     f"  median rot {_f(e['rot_deg']['median'], 2)} deg  trans {_f(e['trans_cm']['median'], 2)} cm"
+        lines.append(f"  {name:29s} within 10deg/5cm {fmt(e['within_10deg_5cm'], 3)}  solved {fmt(e['solved'], 3)}"
+                     f"  median rot {fmt(e['rot_deg']['median'], 2)} deg  trans {fmt(e['trans_cm']['median'], 2)} cm"
                      f"  (n={e['objects']})")
     k = s["rescale_k"]
-    lines.append(f"  rescale k: median {_f(k['median'])} (q10 {_f(k['q10'])}, q25 {_f(k['q25'])}, q75 {_f(k['q75'])},"
-                 f" q90 {_f(k['q90'])}); rejected by |k-1| > {k['max_rescale']}: {k['rejected']} of {k['n']}"
-                 f" ({_f(k['fraction_rejected'], 2)})")
+    lines.append(f"  rescale k: median {fmt(k['median'])} (q10 {fmt(k['q10'])}, q25 {fmt(k['q25'])}, q75 {fmt(k['q75'])},"
+                 f" q90 {fmt(k['q90'])}); rejected by |k-1| > {k['max_rescale']}: {k['rejected']} of {k['n']}"
+                 f" ({fmt(k['fraction_rejected'], 2)})")
     lines.append(f"  network failures: {s['network']['failure_reasons']}")
     return lines
 
@@ -183,16 +201,13 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--out", type=Path, default=Path("results/stereopose_diagnose/diagnose.json"))
     args = parser.parse_args(argv)
-    counts = args.objects * len(args.categories) if len(args.objects) == 1 else args.objects
-    if len(counts) != len(args.categories) or min(counts) < 1:
-        parser.error(f"--objects takes one count >= 1 or one per category ({len(args.categories)}), got {args.objects}")
+    counts = object_counts(parser, args.objects, args.categories)
     import drjit
     import torch
 
     from eval.stereopose.scene_cache import render_choice
     from eval.stereopose.validate import parse_overrides
     from perception.stereopose.estimator import StereoPoseEstimator
-
 
     torch.set_num_threads(args.threads)
     drjit.set_thread_count(args.threads)
@@ -211,15 +226,12 @@ def main(argv: list[str] | None = None) -> dict:
         summary = summarize_category(measured, estimator.solver_config.max_rescale)
         summary["skipped"] = len(records) - len(measured)
         result["categories"][category] = {"summary": summary, "render": settings, "records": records}
-        lines += report_lines(category, summary)
-        print("\n".join(report_lines(category, summary)), flush=True)
+        category_lines = report_lines(category, summary)
+        lines += category_lines
+        print("\n".join(category_lines), flush=True)
     result["wall_s"] = time.perf_counter() - start
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(jsonable(result), indent=1) + "\n")
     render = json.dumps(next(iter(result["categories"].values()))["render"]["render_config"])
-    args.out.with_suffix(".md").write_text(f"# StereoPose diagnosis\n\n`{result['command']}`\n\nRender settings: "
-                                           f"`{render}`\n\n```\n" + "\n".join(lines) + "\n```\n")
-    print(f"wrote {args.out} and {args.out.with_suffix('.md')} ({result['wall_s']:.0f} s)")
+    write_report(args.out, result, "StereoPose diagnosis", f"Render settings: `{render}`", lines)
     return result
 
 

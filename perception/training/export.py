@@ -22,7 +22,13 @@ dict back into an ordinary fp32 state_dict and leaves any other state_dict uncha
 """
 from __future__ import annotations
 
+import argparse
+import json
+from pathlib import Path
+
 import torch
+
+from common.atomic import atomic_write, atomic_write_text
 
 MARKER = "__int8_export_v1__"
 """Key present (a 1-element tensor) in packed state dicts."""
@@ -102,14 +108,9 @@ def state_bytes(state: dict[str, torch.Tensor]) -> int:
     return sum(t.numel() * t.element_size() for t in state.values())
 
 
-def export_checkpoint(directory, fmt: str) -> tuple[int, int]:
+def export_checkpoint(directory: str | Path, fmt: str) -> tuple[int, int]:
     """Rewrite directory/model.pt as `fmt` ('fp16' or 'int8') and record it in train.json
     ("stored"); returns (bytes before, bytes after) of the tensors. ValueError for other formats."""
-    import json
-    from pathlib import Path
-
-    from common.atomic import atomic_write, atomic_write_text
-
     packers = {"fp16": pack_fp16, "int8": pack_int8}
     if fmt not in packers:
         raise ValueError(f"unknown export format {fmt!r}; expected one of {', '.join(packers)}")
@@ -129,8 +130,6 @@ def export_checkpoint(directory, fmt: str) -> tuple[int, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import argparse
-
     parser = argparse.ArgumentParser(prog="python -m perception.training.export", description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint", help="checkpoint directory holding model.pt")
     parser.add_argument("--format", choices=("fp16", "int8"), default="fp16")
