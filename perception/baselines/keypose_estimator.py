@@ -6,10 +6,13 @@ at the crop shards' size and area-resized to the network's, as in training), the
 and a similarity fit (Umeyama with scale) of the category's mean keypoints to the triangulated
 ones: R, t directly, extents = the category's mean extents × the fitted scale. Bottles have two
 keypoints, so their rotation about the axis is arbitrary (the category is symmetric about it).
+The estimate's score is the `score` chosen among `keypose_score.KEYPOSE_SCORES` (the fit residual,
+or the keypoint uncertainty the heatmaps imply) on validation scenes of train instances.
 Misses (object absent from a view, non-positive disparity) carry a reason in `last_failures`.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -24,12 +27,15 @@ from perception.baselines.keypoints import keypoint_counts
 from perception.baselines.keypose_config import KeyPoseConfig
 from perception.baselines.keypose_data import stereo_input
 from perception.baselines.keypose_model import KeyPoseNet
+from perception.baselines.keypose_score import KEYPOSE_SCORES, keypose_score, keypose_signals
 from perception.baselines.stereo_keypoints import full_disparity, triangulate_crops
 from perception.similarity import umeyama
 from perception.crops import crop_image, stereo_boxes
 from perception.stereopose.datagen import DatagenConfig
 
 KEYPOSE_CHECKPOINT = CHECKPOINT_ROOT / "keypose"
+DEFAULT_SCORE = "fit_rms"
+"""The pose score (`keypose_score`), chosen by `python -m eval.baselines.validate_keypose`."""
 MAKE_KEYPOSE = ("python -m perception.datagen --split train --scenes 2000 --out data/stereopose_train --workers 2 && "
                 "python -m perception.baselines.train_keypose --config cpu --data data/stereopose_train "
                 "--out assets/checkpoints/keypose")
@@ -48,7 +54,10 @@ class KeyPoseEstimator(PoseEstimator):
     name = "keypose"
 
     def __init__(self, checkpoint: str | Path = KEYPOSE_CHECKPOINT, device: str = "auto", margin: float = 1.25,
-                 source_crop_size: int = DatagenConfig.crop_size):
+                 source_crop_size: int = DatagenConfig.crop_size, score: str = DEFAULT_SCORE):
+        if score not in KEYPOSE_SCORES:
+            raise ValueError(f"unknown KeyPose score {score!r}; one of {KEYPOSE_SCORES}")
+        self.score = score
         self.device = resolve_device(device)
         self.model, self.config = load_checkpoint(checkpoint, KeyPoseConfig, lambda c: KeyPoseNet(c.model),
                                                   MAKE_KEYPOSE, self.device)
@@ -64,7 +73,19 @@ class KeyPoseEstimator(PoseEstimator):
 
     def estimate(self, obs: Observation) -> list[PoseEstimate]:
         self.last_failures = {}
-        inputs, objects = [], []
+        net = self.network_pass(obs)
+        estimates = []
+        for k, (slot, category, box_l, box_r) in enumerate(net.objects):
+            estimate = self.fit(category, slot, box_l, box_r, net.uv[k], net.disparity[k], obs.K, obs.baseline,
+                                net.spread[k], net.disparity_spread[k])
+            if estimate is not None:
+                estimates.append(estimate)
+        return estimates
+
+    def network_pass(self, obs: Observation) -> "KeyPoseNetworkPass":
+        """The network's keypoints of every object visible in both views (failures go to
+        `last_failures`); `estimate` is this followed by `fit` per object."""
+        objects, inputs = [], []
         for slot, category in obs.slots():
             boxes = stereo_boxes(obs.instance_mask == slot, obs.instance_mask_right == slot, self.margin)
             if boxes is None:
@@ -74,36 +95,59 @@ class KeyPoseEstimator(PoseEstimator):
                            ((obs.left_rgb, boxes[0]), (obs.right_rgb, boxes[1])))
             inputs.append(stereo_input(left, right, self.config))
             objects.append((slot, category, boxes[0].as_array(), boxes[1].as_array()))
+        k = self.canonical.shape[1]
         if not inputs:
-            return []
-        s = self.config.model.crop_size
+            return KeyPoseNetworkPass([], np.zeros((0, k, 2)), np.zeros((0, k)), np.zeros((0, k)), np.zeros((0, k)))
         stereo = torch.from_numpy(np.stack(inputs)).to(self.device)
         category = torch.tensor([CATEGORIES.index(o[1]) for o in objects], device=self.device)
-        box_l = torch.tensor(np.stack([o[2] for o in objects]), dtype=torch.float32)
-        box_r = torch.tensor(np.stack([o[3] for o in objects]), dtype=torch.float32)
         with torch.no_grad():
             out = self.model(stereo, category)
-        uv, disparity = out["uv"].cpu(), out["disparity"].cpu()
-        n = len(objects)
-        K = torch.as_tensor(obs.K, dtype=torch.float64).expand(n, 3, 3)
-        baseline = torch.full((n,), float(obs.baseline), dtype=torch.float64)
-        points = triangulate_crops(uv.double(), disparity.double(), box_l.double(), box_r.double(), K, baseline, s)
-        estimates = []
-        for k, (slot, name, bl, br) in enumerate(objects):
-            c = CATEGORIES.index(name)
-            count = int(self.counts[c])
-            full = full_disparity(disparity[k, :count].numpy(), bl, br, s)
-            if np.any(full <= 0) or not np.all(np.isfinite(full)):
-                self.last_failures[slot] = f"non-positive disparity for {int((full <= 0).sum())} keypoint(s)"
-                continue
-            P = points[k, :count].numpy()
-            R, t, scale, rms = fit_keypoints(self.canonical[c, :count], P)
-            if not np.isfinite(scale) or scale <= 0:
-                self.last_failures[slot] = f"keypoint fit gave a non-positive scale ({scale:.3g})"
-                continue
-            estimates.append(PoseEstimate(slot, name, R, t, self.mean_extents[c] * scale, score=1.0 / (1.0 + 100 * rms),
-                                          extras={"keypoints_camera": P, "fit_rms_m": rms, "scale": scale}))
-        return estimates
+        return KeyPoseNetworkPass(objects, *(out[key].cpu().double().numpy()
+                                             for key in ("uv", "disparity", "spread", "disparity_spread")))
+
+    def fit(self, category: str, slot: int, box_l: np.ndarray, box_r: np.ndarray, uv: np.ndarray,
+            disparity: np.ndarray, K: np.ndarray, baseline: float, spread: np.ndarray | None = None,
+            disparity_spread: np.ndarray | None = None) -> PoseEstimate | None:
+        """The pose from one object's crop keypoints: uv (K_max, 2) left-crop px and disparity
+        (K_max,) crop px, with their heatmap variances (K_max,) crop px^2 (None: 0); rows past the
+        category's count are ignored. None with the reason in `last_failures` when the keypoints
+        give none. The score is `self.score` of the fit's signals (extras['signals'])."""
+        c = CATEGORIES.index(category)
+        count, s = int(self.counts[c]), self.config.model.crop_size
+        full = full_disparity(disparity[:count], box_l, box_r, s)
+        if np.any(full <= 0) or not np.all(np.isfinite(full)):
+            self.last_failures[slot] = f"non-positive disparity for {int((full <= 0).sum())} keypoint(s)"
+            return None
+        P = triangulate_crops(*(torch.as_tensor(np.asarray(a, np.float64))[None] for a in
+                                (uv[:count], disparity[:count], box_l, box_r, K)),
+                              torch.tensor([float(baseline)], dtype=torch.float64), s)[0].numpy()
+        R, t, scale, rms = fit_keypoints(self.canonical[c, :count], P)
+        if not np.isfinite(scale) or scale <= 0:
+            self.last_failures[slot] = f"keypoint fit gave a non-positive scale ({scale:.3g})"
+            return None
+        crop_to_full = float(box_l[2]) / s
+        zeros = np.zeros(count)
+        signals = keypose_signals(P, rms, (zeros if spread is None else spread[:count]) * crop_to_full ** 2,
+                                  (zeros if disparity_spread is None else disparity_spread[:count]) * crop_to_full ** 2,
+                                  full, float(np.asarray(K)[0, 0]))
+        return PoseEstimate(slot, category, R, t, self.mean_extents[c] * scale, score=keypose_score(signals, self.score),
+                            extras={"keypoints_camera": P, "fit_rms_m": rms, "scale": scale, "signals": signals})
+
+
+@dataclass
+class KeyPoseNetworkPass:
+    """The network's output for the n objects of one observation."""
+
+    objects: list[tuple[int, str, np.ndarray, np.ndarray]]
+    """(slot, category, left box (u0, v0, size), right box) per object."""
+    uv: np.ndarray
+    """(n, K_max, 2) float64 keypoints in left-crop pixels."""
+    disparity: np.ndarray
+    """(n, K_max) float64 crop disparities."""
+    spread: np.ndarray
+    """(n, K_max) heatmap variance of (u, v) (crop px^2)."""
+    disparity_spread: np.ndarray
+    """(n, K_max) variance of the disparity map under the heatmap (crop px^2)."""
 
 
 def keypose(**kwargs) -> KeyPoseEstimator:
