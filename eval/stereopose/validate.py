@@ -114,15 +114,16 @@ def ranking_score(row: dict, score: str) -> float:
         return float(row["solver_score"])
 
 
-def ap_table(rows: list[dict], score: str) -> dict:
-    """Per category and mean: AP (percent) of COLUMNS ranked by `score`, recall at 10deg5cm, objects."""
+def ap_table(rows: list[dict], score: str, rank=ranking_score) -> dict:
+    """Per category and mean: AP (percent) of COLUMNS ranked by rank(row, score), recall at
+    10deg5cm, objects. Rows: category, solved and, when solved, iou3d, rot_deg, trans_cm."""
     from eval.ap import average_precision
 
     out: dict = {}
     for category in sorted({r["category"] for r in rows}, key=CATEGORIES.index):
         sel = [r for r in rows if r["category"] == category]
         solved = [r for r in sel if r["solved"]]
-        scores = [ranking_score(r, score) for r in solved]
+        scores = [rank(r, score) for r in solved]
         tp = {"3D25": [r["iou3d"] >= 0.25 for r in solved], "3D50": [r["iou3d"] >= 0.5 for r in solved],
               "10deg5cm": [r["rot_deg"] <= 10 and r["trans_cm"] <= 5 for r in solved],
               "10deg10cm": [r["rot_deg"] <= 10 and r["trans_cm"] <= 10 for r in solved]}

@@ -4,6 +4,7 @@
     out = net(stereo, category)      # stereo (B, 6, S, S) = [left, right] normalised crops
     out["uv"]                        # (B, K_max, 2) soft-argmax crop coordinates (x, y) in [0, S]
     out["disparity"]                 # (B, K_max) crop disparity x_left - x_right (crop pixels)
+    out["spread"], out["disparity_spread"]   # (B, K_max) their variances under the heatmap (crop px^2)
 
 A stride-4 stem and dilated residual blocks (StereoPose's BasicBlock / conv_bn_relu) feed, per
 category and keypoint, a heatmap (softmax over the cells -> expected position) and a disparity
@@ -73,4 +74,7 @@ class KeyPoseNet(nn.Module):
         logits = self.heatmaps(x).gather(1, index)
         disparity_map = self.disparities(x).gather(1, index) * s
         prob, uv, spread = soft_argmax(logits, STRIDE)
-        return {"uv": uv, "disparity": (prob * disparity_map).sum((2, 3)), "spread": spread, "heatmap": prob}
+        disparity = (prob * disparity_map).sum((2, 3))
+        disparity_spread = (prob * (disparity_map - disparity[..., None, None]) ** 2).sum((2, 3))
+        return {"uv": uv, "disparity": disparity, "spread": spread, "disparity_spread": disparity_spread,
+                "heatmap": prob}
