@@ -34,8 +34,9 @@ from perception.crops import crop_image, stereo_boxes
 from perception.stereopose.datagen import DatagenConfig
 
 KEYPOSE_CHECKPOINT = CHECKPOINT_ROOT / "keypose"
-DEFAULT_SCORE = "fit_rms"
-"""The pose score (`keypose_score`), chosen by `python -m eval.baselines.validate_keypose`."""
+DEFAULT_SCORE = "keypoint_sigma_fit"
+"""The pose score (`keypose_score`), chosen by `python -m eval.baselines.validate_keypose --objects 60`
+(results/keypose_validation: mean 10deg5cm recall - AP gap 9.8, against 11.8 for the fit residual)."""
 MAKE_KEYPOSE = ("python -m perception.datagen --split train --scenes 2000 --out data/stereopose_train --workers 2 && "
                 "python -m perception.baselines.train_keypose --config cpu --data data/stereopose_train "
                 "--out assets/checkpoints/keypose")
