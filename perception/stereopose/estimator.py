@@ -34,6 +34,7 @@ from perception.stereopose.preprocess import (nearest_source_index, normalize_rg
                                               sample_mask_pixels)
 from perception.stereopose.pose_score import pose_score
 from perception.stereopose.solver import solve
+from perception.stereopose.solver_geometry import extents_mode_for
 from perception.stereopose.solver_types import PoseSolution, SolveFailure, SolverConfig, StereoCorrespondences
 from perception.stereopose.yaw import CANONICAL_CATEGORY, decanonicalise, decode_yaw
 
@@ -220,7 +221,8 @@ class StereoPoseEstimator(PoseEstimator):
                 or net.crops[b].category != CANONICAL_CATEGORY:
             return result
         yaw, confidence = decode_yaw(net.nocs["yaw_logits"][b])
-        result = decanonicalise(result, yaw, net.nocs["reconstruction"][b], config.extents_from)
+        mode = extents_mode_for(CANONICAL_CATEGORY, config.extents_from)
+        result = decanonicalise(result, yaw, net.nocs["reconstruction"][b], mode, config.extents_trim)
         result.info["yaw_confidence"] = confidence
         if config.mode == "decoupled":  # scores may weigh the classifier's confidence (pose_score)
             result.score = pose_score(result.info, config.score)

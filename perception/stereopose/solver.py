@@ -23,8 +23,8 @@ import numpy as np
 
 from perception.stereopose.pose_score import (axis_agreement, pose_score, triangulation_inlier_ratio,
                                               view_inlier_ratio)
-from perception.stereopose.solver_geometry import (depth_rescale_factor, is_rotation, robust_scale,
-                                                   shape_extents, spread_ratio, triangulate_rectified)
+from perception.stereopose.solver_geometry import (depth_rescale_factor, extents_mode_for, is_rotation,
+                                                   robust_scale, shape_extents, spread_ratio, triangulate_rectified)
 from perception.stereopose.solver_matching import match_views
 from perception.stereopose.solver_pnp import solve_pnp_ransac
 from perception.stereopose.solver_types import (PoseSolution, SolveFailure, SolverConfig, SolverError,
@@ -161,7 +161,7 @@ def finish(R: np.ndarray, t: np.ndarray, s: float, score: float, data: StereoCor
         shape = data.shape
     else:
         shape = np.concatenate([q for _, ql, qr in _surfaces(data, True) for q in (ql, qr)])
-    extents = shape_extents(shape, s, config.extents_from)
+    extents = shape_extents(shape, s, extents_mode_for(data.category, config.extents_from), config.extents_trim)
     if not (is_rotation(R, 1e-6) and np.all(np.isfinite(t)) and np.all(np.isfinite(extents)) and np.isfinite(score)):
         raise SolverError("non-finite result: the pose or the extents are not finite, or R is improper")
     if np.any(extents <= 0):

@@ -73,20 +73,36 @@ def depth_rescale_factor(points: np.ndarray, nocs: np.ndarray, R: np.ndarray, t:
     return target / t[2]
 
 
-def shape_extents(shape_nocs: np.ndarray, scale: float, mode: str = "span") -> np.ndarray:
+EXTENTS_MODES = ("span", "symmetric", "trimmed")
+
+
+def extents_mode_for(category: str, mode: str) -> str:
+    """The extents mode used for `category`: 'trimmed' trims only the axis-symmetric categories;
+    a mug keeps the span, since its handle is a thin extreme part that a quantile would cut."""
+    from assets import SYMMETRIC
+
+    return "span" if mode == "trimmed" and not SYMMETRIC[category] else mode
+
+
+def shape_extents(shape_nocs: np.ndarray, scale: float, mode: str = "span", trim: float = 0.02) -> np.ndarray:
     """Metric box size (3,) of NOCS shape points (N, 3) at NOCS scale `scale`.
 
     'span': scale * (max - min) per axis, the tight box of the shape (the definition of
     extents); 'symmetric': scale * 2 max |q - 0.5| per axis, the box about the canonical centre
-    that SPD's evaluation uses (larger when the shape is off-centre).
+    that SPD's evaluation uses (larger when the shape is off-centre); 'trimmed': scale times the
+    span between the `trim` and 1 - `trim` quantiles per axis (the box without stray points).
     """
     q = shape_nocs[np.all(np.isfinite(shape_nocs), axis=1)]
     if mode == "span":
         size = q.max(axis=0) - q.min(axis=0)
     elif mode == "symmetric":
         size = 2.0 * np.abs(q - 0.5).max(axis=0)
+    elif mode == "trimmed":
+        if not 0.0 <= trim < 0.5:
+            raise ValueError(f"extents trim must be in [0, 0.5), got {trim}")
+        size = np.quantile(q, 1.0 - trim, axis=0) - np.quantile(q, trim, axis=0)
     else:
-        raise ValueError(f"unknown extents mode {mode!r}; expected 'span' or 'symmetric'")
+        raise ValueError(f"unknown extents mode {mode!r}; expected one of {EXTENTS_MODES}")
     return scale * size
 
 

@@ -81,9 +81,17 @@ class SolverConfig:
     """Inlier threshold = factor x NOCS diameter x hypothesis scale (SPD: 0.1)."""
     umeyama_min_inlier_ratio: float = 0.1
     """The 3D-3D fit gives up below this inlier ratio (SPD: 0.1)."""
-    extents_from: str = "span"
+    extents_from: str = "trimmed"
     """'span': s * (max - min) per axis of the shape points (the tight box of the reconstruction);
-    'symmetric': s * 2 max |q - 0.5| per axis (SPD's box about the canonical centre)."""
+    'symmetric': s * 2 max |q - 0.5| per axis (SPD's box about the canonical centre); 'trimmed':
+    s * the span between the extents_trim and 1 - extents_trim quantiles per axis for the
+    axis-symmetric categories, the span for mugs (`solver_geometry.extents_mode_for`).
+    'trimmed' at 0.02 was chosen on validation scenes of train instances (`python -m
+    eval.stereopose.validate --grid extents_from=span,trimmed --grid extents_trim=0.01,0.02,0.05`,
+    results/stereopose_validation_extents): bottle 3D50 AP 60.1 -> 72.4, table mean 69.5 -> 70.7;
+    the span's bottle widths were 1.12 / 1.30 x the true (x / z), from stray reconstruction points."""
+    extents_trim: float = 0.02
+    """Quantile cut of 'trimmed' extents (ignored by the other modes)."""
     seed: int = 0
     """Seed of the solver's own generator (pair sampling, Umeyama RANSAC)."""
     score: str = "stereo_yaw"
@@ -103,8 +111,12 @@ class SolverConfig:
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"SolverConfig.mode must be one of {MODES}, got {self.mode!r}")
-        if self.extents_from not in ("span", "symmetric"):
-            raise ValueError(f"SolverConfig.extents_from must be 'span' or 'symmetric', got {self.extents_from!r}")
+        from perception.stereopose.solver_geometry import EXTENTS_MODES
+
+        if self.extents_from not in EXTENTS_MODES:
+            raise ValueError(f"SolverConfig.extents_from must be one of {EXTENTS_MODES}, got {self.extents_from!r}")
+        if not 0.0 <= self.extents_trim < 0.5:
+            raise ValueError(f"SolverConfig.extents_trim must be in [0, 0.5), got {self.extents_trim}")
         if self.match_max_nocs <= 0 or self.scale_min_nocs < 0:
             raise ValueError("match_max_nocs must be > 0 and scale_min_nocs >= 0")
         if self.umeyama_sample < 3 or self.min_matches < 3:

@@ -89,12 +89,14 @@ def canonicalise_sample(sample: dict[str, np.ndarray], nocs_keys: tuple[str, ...
     return sample
 
 
-def decanonicalise(solution: PoseSolution, yaw: float, shape: np.ndarray | None, extents_from: str) -> PoseSolution:
+def decanonicalise(solution: PoseSolution, yaw: float, shape: np.ndarray | None, extents_from: str,
+                   trim: float = 0.02) -> PoseSolution:
     """The object-frame pose of a solution found in the canonical frame: R rot_y(yaw)^T, and the
-    extents of the (canonical) reconstructed `shape` (N, 3) turned back (kept when shape is None)."""
+    extents (`shape_extents` mode `extents_from`, `trim`) of the (canonical) reconstructed `shape`
+    (N, 3) turned back (kept when shape is None)."""
     R_y = rot_y(yaw)
     extents = solution.extents
     if shape is not None:
-        extents = shape_extents((np.asarray(shape, np.float64) - 0.5) @ R_y.T + 0.5, solution.scale, extents_from)
+        extents = shape_extents((np.asarray(shape, np.float64) - 0.5) @ R_y.T + 0.5, solution.scale, extents_from, trim)
     info = dict(solution.info, yaw_deg=math.degrees(yaw))
     return PoseSolution(solution.R @ R_y.T, solution.t, solution.scale, extents, solution.score, info)

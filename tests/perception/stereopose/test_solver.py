@@ -65,8 +65,16 @@ def assert_recovers(result, spec, k: int, deg: float = 1.0, mm: float = 5.0, sca
     assert rot < deg, f"{asset.category}: rotation error {rot:.3f} deg"
     assert np.linalg.norm(result.t - t) < mm * 1e-3, f"{asset.category}: translation error {result.t - t}"
     assert abs(result.scale / asset.nocs_scale - 1) < scale, f"{asset.category}: scale {result.scale} vs {asset.nocs_scale}"
-    np.testing.assert_allclose(result.extents, asset.extents, rtol=0.03)
+    # the default 'trimmed' extents drop 2 % of the shape points at each end of each axis: on exact
+    # shape points that is ~4.5 % small for bottles and cups (mugs keep the span)
+    np.testing.assert_allclose(result.extents, asset.extents, rtol=0.05 if SYMMETRIC[asset.category] else 0.03)
     assert 0 < result.score <= 1
+
+
+@pytest.mark.parametrize("k", [0, 1], ids=["bottle", "cup"])
+def test_span_extents_are_the_tight_box_of_the_shape(scene, k):
+    result = solve(dense_input(scene, k), SolverConfig(extents_from="span"))
+    np.testing.assert_allclose(result.extents, scene[1].objects[k].asset.extents, rtol=0.03)
 
 
 @pytest.mark.parametrize("k", [0, 1, 2], ids=["bottle", "cup", "mug"])

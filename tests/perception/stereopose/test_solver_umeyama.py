@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from physics.transforms import rotation_about
-from perception.stereopose.solver_geometry import (depth_rescale_factor, robust_scale, shape_extents,
-                                                   spread_ratio, triangulate_rectified, trimmed_mean)
+from perception.stereopose.solver_geometry import (depth_rescale_factor, extents_mode_for, robust_scale,
+                                                   shape_extents, spread_ratio, triangulate_rectified, trimmed_mean)
 from perception.stereopose.solver_matching import match_views, mutual_nearest
 from perception.similarity import SimilarityError, ransac_similarity, umeyama
 
@@ -88,6 +88,14 @@ def test_extents_and_helpers():
     cube = np.array([[x, y, z] for x in (0.3, 0.7) for y in (0.1, 0.9) for z in (0.4, 0.6)])
     np.testing.assert_allclose(shape_extents(cube, 0.5), [0.2, 0.4, 0.1])
     np.testing.assert_allclose(shape_extents(cube + [0.1, 0, 0], 0.5, "symmetric"), [0.3, 0.4, 0.1])
+    stray = np.concatenate([np.repeat(cube, 50, axis=0), [[3.0, 3.0, 3.0]]])  # one stray point in 401
+    np.testing.assert_allclose(shape_extents(stray, 0.5, "trimmed", 0.01), [0.2, 0.4, 0.1])
+    assert np.all(shape_extents(stray, 0.5, "span") > 1.0)
+    with pytest.raises(ValueError, match="unknown extents mode"):
+        shape_extents(cube, 0.5, "hull")
+    # trimming is for the axis-symmetric categories; a mug's thin handle is an extreme part to keep
+    assert [extents_mode_for(c, "trimmed") for c in ("bottle", "cup", "mug")] == ["trimmed", "trimmed", "span"]
+    assert extents_mode_for("mug", "symmetric") == "symmetric"
     assert trimmed_mean(np.array([1.0, 2, 3, 4, 100]), 0.2) == 3.0
     assert spread_ratio(np.outer(np.arange(10.0), [1, 2, 3]))[1] < 1e-12
 
