@@ -148,19 +148,12 @@ def report_lines(category: str, s: dict) -> list[str]:
 def diagnose_category(estimator, category: str, objects: int, split: str, seed: int, image_size, spp,
                       min_pixels: int, max_scenes: int, render: tuple = ()) -> tuple[list[dict], dict]:
     """(per-object records, render settings) of one category."""
-    from eval.stereopose.scene_cache import SceneSource, scan_scenes
-
-    records: list[dict] = []
-
-    def per_scene(index: int, obs: dict, info: dict) -> int:
-        found = [{"scene": index, **r} for r in diagnose_scene(estimator, obs, info, min_pixels)]
-        records.extend(found)
-        return len(found)
+    from eval.stereopose.scene_cache import SceneSource, scene_records
 
     # the maps are unused; asking for them shares the other diagnoses' scene cache
-    settings = scan_scenes(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
-                                       render=render), objects, max_scenes, per_scene)
-    return records[:objects], settings
+    return scene_records(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
+                                     render=render), objects, max_scenes,
+                         lambda obs, info: diagnose_scene(estimator, obs, info, min_pixels))
 
 
 def main(argv: list[str] | None = None) -> dict:

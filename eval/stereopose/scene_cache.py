@@ -170,6 +170,21 @@ def scan_scenes(source: SceneSource, objects: int, max_scenes: int,
         cache.close()
 
 
+def scene_records(source: SceneSource, objects: int, max_scenes: int,
+                  records_of: Callable[[dict, dict], list[dict]]) -> tuple[list[dict], dict]:
+    """(the first `objects` records that records_of(observation dict, info) gives over the cached
+    scenes of `source`, each with its 'scene' index; the render settings of `scan_scenes`)."""
+    records: list[dict] = []
+
+    def per_scene(index: int, obs: dict, info: dict) -> int:
+        found = [{"scene": index, **r} for r in records_of(obs, info)]
+        records.extend(found)
+        return len(found)
+
+    settings = scan_scenes(source, objects, max_scenes, per_scene)
+    return records[:objects], settings
+
+
 def save_scene(path: Path, obs: dict, info: dict) -> None:
     """Write obs arrays, object truth (JSON) and maps (if any) atomically to `path` (.npz)."""
     arrays = {f"obs/{k}": np.asarray(v) for k, v in obs.items()}
