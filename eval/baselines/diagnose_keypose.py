@@ -21,18 +21,16 @@ JSON with every per-object record:
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 from assets import CATEGORIES, SYMMETRIC
 from eval.baselines.diagnose_points_object import missed, pose_figures
-from eval.stereopose.diagnose import evaluated_objects, fmt, object_counts, write_report
+from eval.baselines.diagnosis_run import add_scene_arguments, run_categories
+from eval.stereopose.diagnose import evaluated_objects, fmt, object_counts
 from eval.stereopose.diagnose_stats import distribution, fraction
-from eval.stereopose.scene_cache import add_render_arguments
 
 FITS = ("network", "true_disparity", "true_uv", "true_keypoints")
 """The pose fits of a record (see the module docstring)."""
@@ -145,31 +143,11 @@ def report_lines(category: str, s: dict) -> list[str]:
     return lines
 
 
-def diagnose_category(estimator, category: str, objects: int, split: str, seed: int, image_size, spp,
-                      min_pixels: int, max_scenes: int, render: tuple = ()) -> tuple[list[dict], dict]:
-    """(per-object records, render settings) of one category."""
-    from eval.stereopose.scene_cache import SceneSource, scene_records
-
-    # the maps are unused; asking for them shares the other diagnoses' scene cache
-    return scene_records(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
-                                     render=render), objects, max_scenes,
-                         lambda obs, info: diagnose_scene(estimator, obs, info, min_pixels))
-
-
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(prog="python -m eval.baselines.diagnose_keypose", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--checkpoint", type=Path, default=None, help="default: the shipped KeyPose checkpoint")
-    parser.add_argument("--split", default="test", choices=("train", "test"))
-    parser.add_argument("--categories", nargs="+", default=["bottle", "mug"], choices=list(CATEGORIES))
-    parser.add_argument("--objects", type=int, nargs="+", default=[60],
-                        help="objects per category: one count for all, or one per --categories entry")
-    parser.add_argument("--seed", type=int, default=0, help="scene seed stream")
-    add_render_arguments(parser)
-    parser.add_argument("--min-pixels", type=int, default=100)
-    parser.add_argument("--max-scenes", type=int, default=2000, help="give up on a category after this many scenes")
-    parser.add_argument("--threads", type=int, default=1, help="torch / drjit threads")
-    parser.add_argument("--device", default="cpu")
+    add_scene_arguments(parser, ["bottle", "mug"])
     parser.add_argument("--out", type=Path, default=Path("results/keypose_diagnose/keypose.json"))
     args = parser.parse_args(argv)
     counts = object_counts(parser, args.objects, args.categories)
@@ -184,25 +162,11 @@ def main(argv: list[str] | None = None) -> dict:
     checkpoint = args.checkpoint or KEYPOSE_CHECKPOINT
     estimator = KeyPoseEstimator(checkpoint, device=args.device)
     args.spp, render = render_choice(checkpoint, args.spp, args.render, args.render_as == "trained")
-    start = time.perf_counter()
     result: dict = {"command": "python -m eval.baselines.diagnose_keypose " + " ".join(argv or sys.argv[1:]),
                     "checkpoint": str(checkpoint), "split": args.split, "seed": args.seed,
-                    "trained_render_settings": estimator.trained_render_settings, "categories": {}}
-    lines: list[str] = []
-    for category, n in zip(args.categories, counts):
-        records, settings = diagnose_category(estimator, category, n, args.split, args.seed, args.image_size,
-                                              args.spp, args.min_pixels, args.max_scenes, render)
-        measured = [r for r in records if "skipped" not in r]
-        summary = {**summarize_category(measured), "skipped": len(records) - len(measured)}
-        result["categories"][category] = {"summary": summary, "render": settings, "records": records}
-        category_lines = report_lines(category, summary)
-        lines += category_lines
-        print("\n".join(category_lines), flush=True)
-    result["wall_s"] = time.perf_counter() - start
-    render_config = json.dumps(next(iter(result["categories"].values()))["render"]["render_config"])
-    write_report(args.out, result, "KeyPose diagnosis", f"Checkpoint `{checkpoint}`; render settings: `{render_config}`",
-                 lines)
-    return result
+                    "trained_render_settings": estimator.trained_render_settings}
+    return run_categories(args, counts, render, lambda obs, info: diagnose_scene(estimator, obs, info, args.min_pixels),
+                          summarize_category, report_lines, result, args.out, "KeyPose diagnosis", checkpoint)
 
 
 if __name__ == "__main__":

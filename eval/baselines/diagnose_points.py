@@ -27,19 +27,16 @@ target). Printed and written to JSON (with every per-object record and the rende
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
-from assets import CATEGORIES
 from eval.baselines.diagnose_points_object import FITS, diagnose_points_object, truth_in_crop
-from eval.stereopose.diagnose import DIRECTIONS, evaluated_objects, fmt, object_counts, write_report, yaw_figures
+from eval.baselines.diagnosis_run import add_scene_arguments, run_categories
+from eval.stereopose.diagnose import DIRECTIONS, evaluated_objects, fmt, object_counts, yaw_figures
 from eval.stereopose.diagnose_stats import distribution, fraction
-from eval.stereopose.scene_cache import add_render_arguments
 
 ESTIMATORS = ("spd_gtdepth", "sgpa_gtdepth")
 """The diagnosable estimators."""
@@ -132,31 +129,12 @@ def report_lines(category: str, s: dict) -> list[str]:
     return lines
 
 
-def diagnose_category(estimator, category: str, objects: int, split: str, seed: int, image_size, spp,
-                      min_pixels: int, max_scenes: int, render: tuple = ()) -> tuple[list[dict], dict]:
-    """(per-object records, render settings) of one category."""
-    from eval.stereopose.scene_cache import SceneSource, scene_records
-
-    return scene_records(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
-                                     render=render), objects, max_scenes,
-                         lambda obs, info: diagnose_scene(estimator, obs, info, min_pixels))
-
-
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(prog="python -m eval.baselines.diagnose_points", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--estimator", default="spd_gtdepth", choices=ESTIMATORS)
     parser.add_argument("--checkpoint", type=Path, default=None, help="default: the estimator's shipped one")
-    parser.add_argument("--split", default="test", choices=("train", "test"))
-    parser.add_argument("--categories", nargs="+", default=["mug", "bottle"], choices=list(CATEGORIES))
-    parser.add_argument("--objects", type=int, nargs="+", default=[60],
-                        help="objects per category: one count for all, or one per --categories entry")
-    parser.add_argument("--seed", type=int, default=0, help="scene seed stream")
-    add_render_arguments(parser)
-    parser.add_argument("--min-pixels", type=int, default=100)
-    parser.add_argument("--max-scenes", type=int, default=2000, help="give up on a category after this many scenes")
-    parser.add_argument("--threads", type=int, default=1, help="torch / drjit threads")
-    parser.add_argument("--device", default="cpu")
+    add_scene_arguments(parser, ["mug", "bottle"])
     parser.add_argument("--out", type=Path, default=None, help="default: results/spd_diagnose/ESTIMATOR.json")
     args = parser.parse_args(argv)
     counts = object_counts(parser, args.objects, args.categories)
@@ -166,7 +144,6 @@ def main(argv: list[str] | None = None) -> dict:
 
     from eval.stereopose.scene_cache import render_choice
     from perception import make_estimator
-
     from perception.baselines.sgpa_estimator import SGPA_CHECKPOINT
     from perception.baselines.spd_estimator import SPD_CHECKPOINT
 
@@ -175,27 +152,13 @@ def main(argv: list[str] | None = None) -> dict:
     checkpoint = args.checkpoint or {"spd_gtdepth": SPD_CHECKPOINT, "sgpa_gtdepth": SGPA_CHECKPOINT}[args.estimator]
     estimator = make_estimator(args.estimator, checkpoint=checkpoint, device=args.device)
     args.spp, render = render_choice(checkpoint, args.spp, args.render, args.render_as == "trained")
-    start = time.perf_counter()
     result: dict = {"command": "python -m eval.baselines.diagnose_points " + " ".join(argv or sys.argv[1:]),
                     "estimator": estimator.name, "checkpoint": str(checkpoint), "split": args.split,
                     "seed": args.seed, "estimator_seed": estimator.seed, "margin": estimator.margin,
                     "n_points": estimator.config.model.n_points,
-                    "trained_render_settings": estimator.trained_render_settings, "categories": {}}
-    lines: list[str] = []
-    for category, n in zip(args.categories, counts):
-        records, settings = diagnose_category(estimator, category, n, args.split, args.seed, args.image_size,
-                                              args.spp, args.min_pixels, args.max_scenes, render)
-        measured = [r for r in records if "skipped" not in r]
-        summary = {**summarize_category(measured), "skipped": len(records) - len(measured)}
-        result["categories"][category] = {"summary": summary, "render": settings, "records": records}
-        category_lines = report_lines(category, summary)
-        lines += category_lines
-        print("\n".join(category_lines), flush=True)
-    result["wall_s"] = time.perf_counter() - start
-    render_config = json.dumps(next(iter(result["categories"].values()))["render"]["render_config"])
-    write_report(out, result, f"{estimator.name} diagnosis",
-                 f"Checkpoint `{checkpoint}`; render settings: `{render_config}`", lines)
-    return result
+                    "trained_render_settings": estimator.trained_render_settings}
+    return run_categories(args, counts, render, lambda obs, info: diagnose_scene(estimator, obs, info, args.min_pixels),
+                          summarize_category, report_lines, result, out, f"{estimator.name} diagnosis", checkpoint)
 
 
 if __name__ == "__main__":

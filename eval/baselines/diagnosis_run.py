@@ -1,0 +1,60 @@
+"""What the rivals' diagnosis commands share: their scene options and the per-category loop.
+
+`eval.baselines.diagnose_points` (SPD, SGPA) and `eval.baselines.diagnose_keypose` take env scenes
+of one category at a time from the diagnosis scene cache (`eval.stereopose.scene_cache`, ground-truth
+maps rendered, so all diagnoses share one cache), measure objects until a count per category, then
+summarise, print and write one report.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Callable
+
+from assets import CATEGORIES
+from eval.stereopose.diagnose import write_report
+from eval.stereopose.scene_cache import add_render_arguments
+
+
+def add_scene_arguments(parser: argparse.ArgumentParser, categories: list[str]) -> None:
+    """--split, --categories (default `categories`), --objects, --seed, the render options,
+    --min-pixels, --max-scenes, --threads and --device."""
+    parser.add_argument("--split", default="test", choices=("train", "test"))
+    parser.add_argument("--categories", nargs="+", default=categories, choices=list(CATEGORIES))
+    parser.add_argument("--objects", type=int, nargs="+", default=[60],
+                        help="objects per category: one count for all, or one per --categories entry")
+    parser.add_argument("--seed", type=int, default=0, help="scene seed stream")
+    add_render_arguments(parser)
+    parser.add_argument("--min-pixels", type=int, default=100)
+    parser.add_argument("--max-scenes", type=int, default=2000, help="give up on a category after this many scenes")
+    parser.add_argument("--threads", type=int, default=1, help="torch / drjit threads")
+    parser.add_argument("--device", default="cpu")
+
+
+def run_categories(args: argparse.Namespace, counts: list[int], render: tuple,
+                   records_of: Callable[[dict, dict], list[dict]], summarize: Callable[[list[dict]], dict],
+                   report_lines: Callable[[str, dict], list[str]], result: dict, out: Path, title: str,
+                   checkpoint) -> dict:
+    """For each of args.categories: the records records_of(obs, info) gives (skipped ones marked
+    'skipped') up to its count (`object_counts` of --objects), summarised and printed; then `result` (with 'categories'
+    and 'wall_s') written to `out` as JSON and markdown."""
+    from eval.stereopose.scene_cache import SceneSource, scene_records
+
+    start = time.perf_counter()
+    result["categories"], lines = {}, []
+    for category, n in zip(args.categories, counts):
+        source = SceneSource(args.split, (category,), args.seed, tuple(args.image_size), args.spp,
+                             ground_truth_maps=True, render=render)
+        records, settings = scene_records(source, n, args.max_scenes, records_of)
+        measured = [r for r in records if "skipped" not in r]
+        summary = {**summarize(measured), "skipped": len(records) - len(measured)}
+        result["categories"][category] = {"summary": summary, "render": settings, "records": records}
+        category_lines = report_lines(category, summary)
+        lines += category_lines
+        print("\n".join(category_lines), flush=True)
+    result["wall_s"] = time.perf_counter() - start
+    render_config = json.dumps(next(iter(result["categories"].values()))["render"]["render_config"])
+    write_report(out, result, title, f"Checkpoint `{checkpoint}`; render settings: `{render_config}`", lines)
+    return result
