@@ -28,7 +28,8 @@ import numpy as np
 
 from assets import CATEGORIES, SYMMETRIC
 from eval.baselines.diagnose_points_object import missed, pose_figures
-from eval.baselines.diagnosis_run import add_scene_arguments, run_categories
+from eval.baselines.diagnosis_run import run_categories
+from eval.stereopose.scene_cache import add_scene_arguments
 from eval.stereopose.diagnose import evaluated_objects, fmt, object_counts
 from eval.stereopose.diagnose_stats import distribution, fraction
 

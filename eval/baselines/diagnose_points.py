@@ -34,7 +34,8 @@ from pathlib import Path
 import numpy as np
 
 from eval.baselines.diagnose_points_object import FITS, diagnose_points_object, truth_in_crop
-from eval.baselines.diagnosis_run import add_scene_arguments, run_categories
+from eval.baselines.diagnosis_run import run_categories
+from eval.stereopose.scene_cache import add_scene_arguments
 from eval.stereopose.diagnose import DIRECTIONS, evaluated_objects, fmt, object_counts, yaw_figures
 from eval.stereopose.diagnose_stats import distribution, fraction
 

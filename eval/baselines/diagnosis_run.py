@@ -1,6 +1,7 @@
-"""What the rivals' diagnosis commands share: their scene options and the per-category loop.
+"""What the rivals' diagnosis commands share: the per-category loop.
 
-`eval.baselines.diagnose_points` (SPD, SGPA) and `eval.baselines.diagnose_keypose` take env scenes
+`eval.baselines.diagnose_points` (SPD, SGPA) and `eval.baselines.diagnose_keypose` (options:
+`scene_cache.add_scene_arguments`) take env scenes
 of one category at a time from the diagnosis scene cache (`eval.stereopose.scene_cache`, ground-truth
 maps rendered, so all diagnoses share one cache), measure objects until a count per category, then
 summarise, print and write one report.
@@ -13,24 +14,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
-from assets import CATEGORIES
 from eval.stereopose.diagnose import write_report
-from eval.stereopose.scene_cache import add_render_arguments
-
-
-def add_scene_arguments(parser: argparse.ArgumentParser, categories: list[str]) -> None:
-    """--split, --categories (default `categories`), --objects, --seed, the render options,
-    --min-pixels, --max-scenes, --threads and --device."""
-    parser.add_argument("--split", default="test", choices=("train", "test"))
-    parser.add_argument("--categories", nargs="+", default=categories, choices=list(CATEGORIES))
-    parser.add_argument("--objects", type=int, nargs="+", default=[60],
-                        help="objects per category: one count for all, or one per --categories entry")
-    parser.add_argument("--seed", type=int, default=0, help="scene seed stream")
-    add_render_arguments(parser)
-    parser.add_argument("--min-pixels", type=int, default=100)
-    parser.add_argument("--max-scenes", type=int, default=2000, help="give up on a category after this many scenes")
-    parser.add_argument("--threads", type=int, default=1, help="torch / drjit threads")
-    parser.add_argument("--device", default="cpu")
 
 
 def run_categories(args: argparse.Namespace, counts: list[int], render: tuple,

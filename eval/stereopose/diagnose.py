@@ -35,10 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
-from assets import CATEGORIES
 from eval.records import jsonable
 from eval.stereopose.diagnose_stats import distribution, fraction
-from eval.stereopose.scene_cache import add_render_arguments
+from eval.stereopose.scene_cache import add_scene_arguments
 
 SOLVES = ("network", "exact_nocs", "network_unrotated_unsqueezed", "true_xz_network_y", "network_final")
 DIRECTIONS = ("toward", "sideways", "away")
@@ -187,18 +186,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(prog="python -m eval.stereopose.diagnose", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--checkpoint", default=None, help="StereoPose checkpoint (default: the shipped one)")
-    parser.add_argument("--split", default="test", choices=("train", "test"))
-    parser.add_argument("--categories", nargs="+", default=["mug", "bottle"], choices=list(CATEGORIES))
-    parser.add_argument("--objects", type=int, nargs="+", default=[60],
-                        help="objects per category: one count for all, or one per --categories entry")
-    parser.add_argument("--seed", type=int, default=0, help="scene seed stream")
-    add_render_arguments(parser)
-    parser.add_argument("--min-pixels", type=int, default=100)
-    parser.add_argument("--max-scenes", type=int, default=2000, help="give up on a category after this many scenes")
+    add_scene_arguments(parser, ["mug", "bottle"])
     parser.add_argument("--solver", action="append", default=[], metavar="FIELD=VALUE",
                         help="SolverConfig override (JSON value), e.g. max_rescale=0.5")
-    parser.add_argument("--threads", type=int, default=1, help="torch / drjit threads")
-    parser.add_argument("--device", default="cpu")
     parser.add_argument("--out", type=Path, default=Path("results/stereopose_diagnose/diagnose.json"))
     args = parser.parse_args(argv)
     counts = object_counts(parser, args.objects, args.categories)

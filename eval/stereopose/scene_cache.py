@@ -13,6 +13,7 @@ arrays, the per-object truth of `info["objects"]` and, when the source asks for 
 """
 from __future__ import annotations
 
+import argparse
 import hashlib
 import json
 from dataclasses import asdict, dataclass, fields, replace
@@ -21,6 +22,7 @@ from typing import Callable
 
 import numpy as np
 
+from assets import CATEGORIES
 from assets.cache import cache_dir
 from common.atomic import atomic_write
 from eval.records import jsonable
@@ -212,6 +214,21 @@ def load_scene(path: Path) -> tuple[dict, dict]:
     if maps:
         info["maps"] = maps
     return obs, info
+
+
+def add_scene_arguments(parser: argparse.ArgumentParser, categories: list[str]) -> None:
+    """The diagnosis commands' options: --split, --categories (default `categories`), --objects,
+    --seed, the render options (`add_render_arguments`), --min-pixels, --max-scenes, --threads and --device."""
+    parser.add_argument("--split", default="test", choices=("train", "test"))
+    parser.add_argument("--categories", nargs="+", default=categories, choices=list(CATEGORIES))
+    parser.add_argument("--objects", type=int, nargs="+", default=[60],
+                        help="objects per category: one count for all, or one per --categories entry")
+    parser.add_argument("--seed", type=int, default=0, help="scene seed stream")
+    add_render_arguments(parser)
+    parser.add_argument("--min-pixels", type=int, default=100)
+    parser.add_argument("--max-scenes", type=int, default=2000, help="give up on a category after this many scenes")
+    parser.add_argument("--threads", type=int, default=1, help="torch / drjit threads")
+    parser.add_argument("--device", default="cpu")
 
 
 def add_render_arguments(parser) -> None:
