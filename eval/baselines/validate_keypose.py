@@ -22,9 +22,8 @@ import time
 from pathlib import Path
 
 
-from assets import CATEGORIES
 from eval.records import jsonable
-from eval.stereopose.scene_cache import VALIDATION_SEED, add_render_arguments
+from eval.stereopose.scene_cache import add_validation_arguments, check_validation_arguments
 from eval.stereopose.validate import COLUMNS, ap_table
 from perception.baselines.keypose_score import KEYPOSE_SCORES, keypose_score
 
@@ -90,22 +89,11 @@ def markdown(tables: dict, chosen: str, default: str) -> str:
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(prog="python -m eval.baselines.validate_keypose", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--split", default="train", help="must be 'train': scores are never chosen on test")
-    parser.add_argument("--categories", nargs="+", default=list(CATEGORIES), choices=list(CATEGORIES))
-    parser.add_argument("--objects", type=int, default=100, help="validation objects per category")
-    parser.add_argument("--seed", type=int, default=VALIDATION_SEED, help="validation scene seed stream")
+    add_validation_arguments(parser)
     parser.add_argument("--checkpoint", type=Path, default=None, help="default: the shipped KeyPose checkpoint")
-    add_render_arguments(parser)
-    parser.add_argument("--min-pixels", type=int, default=100)
-    parser.add_argument("--max-scenes", type=int, default=2000)
-    parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--device", default="cpu")
     parser.add_argument("--out", type=Path, default=Path("results/keypose_validation"))
     args = parser.parse_args(argv)
-    if args.split != "train":
-        parser.error(f"--split must be 'train' (validation scenes of train-split instances), got {args.split!r}")
-    if args.objects < 1:
-        parser.error("--objects must be >= 1")
+    check_validation_arguments(parser, args)
     import drjit
     import torch
 

@@ -231,6 +231,28 @@ def add_scene_arguments(parser: argparse.ArgumentParser, categories: list[str]) 
     parser.add_argument("--device", default="cpu")
 
 
+def add_validation_arguments(parser: argparse.ArgumentParser) -> None:
+    """The validation commands' options: --split (must be train), --categories, --objects, --seed
+    (default VALIDATION_SEED), the render options, --min-pixels, --max-scenes, --threads, --device."""
+    parser.add_argument("--split", default="train", help="must be 'train': choices are never made on test")
+    parser.add_argument("--categories", nargs="+", default=list(CATEGORIES), choices=list(CATEGORIES))
+    parser.add_argument("--objects", type=int, default=100, help="validation objects per category")
+    parser.add_argument("--seed", type=int, default=VALIDATION_SEED, help="validation scene seed stream")
+    add_render_arguments(parser)
+    parser.add_argument("--min-pixels", type=int, default=100)
+    parser.add_argument("--max-scenes", type=int, default=2000)
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--device", default="cpu")
+
+
+def check_validation_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """A parser error unless --split is train and --objects >= 1."""
+    if args.split != "train":
+        parser.error(f"--split must be 'train' (validation scenes of train-split instances), got {args.split!r}")
+    if args.objects < 1:
+        parser.error("--objects must be >= 1")
+
+
 def add_render_arguments(parser) -> None:
     """The render options both commands take: --image-size, --spp, --render FIELD=VALUE and
     --render-as trained|env (see `render_choice`)."""

@@ -34,7 +34,7 @@ import numpy as np
 
 from assets import CATEGORIES, SYMMETRIC
 from eval.records import jsonable
-from eval.stereopose.scene_cache import VALIDATION_SEED, add_render_arguments
+from eval.stereopose.scene_cache import add_validation_arguments, check_validation_arguments
 from perception.stereopose.pose_score import SCORES, pose_score
 from perception.stereopose.solver_types import PoseSolution, SolverConfig
 
@@ -222,25 +222,14 @@ def markdown(tables: dict, score: str, point: str, default_point: str, default_s
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(prog="python -m eval.stereopose.validate", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--split", default="train", help="must be 'train': thresholds are never chosen on test")
-    parser.add_argument("--categories", nargs="+", default=list(CATEGORIES), choices=list(CATEGORIES))
-    parser.add_argument("--objects", type=int, default=100, help="validation objects per category")
+    add_validation_arguments(parser)
     parser.add_argument("--grid", action="append", default=[], metavar="FIELD=V1,V2,...")
-    parser.add_argument("--seed", type=int, default=VALIDATION_SEED, help="validation scene seed stream")
     parser.add_argument("--checkpoint", default=None)
-    add_render_arguments(parser)
-    parser.add_argument("--min-pixels", type=int, default=100)
-    parser.add_argument("--max-scenes", type=int, default=2000)
     parser.add_argument("--tolerance", type=float, default=1.0,
                         help="AP points within which a grid point counts as good as the best (see the choice)")
-    parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--device", default="cpu")
     parser.add_argument("--out", type=Path, default=Path("results/stereopose_validation"))
     args = parser.parse_args(argv)
-    if args.split != "train":
-        parser.error(f"--split must be 'train' (validation scenes of train-split instances), got {args.split!r}")
-    if args.objects < 1:
-        parser.error("--objects must be >= 1")
+    check_validation_arguments(parser, args)
     try:
         grid = parse_grid(args.grid)
     except ValueError as err:
