@@ -34,8 +34,9 @@ demo: install
 
 # The main job: every shipped estimator on the same test scenes, pose and grasp tables.
 # BENCH_RENDER: extra render options; empty = the env's defaults (4 spp + OIDN), which StereoPose,
-# KeyPose, SPD and SGPA were trained on. DFNet (inside spd_completed) was trained on 16-spp raw
-# frames (its render_settings.json; the benchmark warns) until it is retrained (issue 15).
+# KeyPose, SPD and SGPA were trained on. DFNet (inside the _completed estimators) was trained on
+# 16-spp raw frames and kept after validation against two trained on this rendering
+# (results/dfnet_validation); its render_settings.json says so, and the benchmark warns.
 BENCH_SCENES ?= 40
 BENCH_RENDER ?=
 bench: install

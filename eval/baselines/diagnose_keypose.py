@@ -28,10 +28,9 @@ import numpy as np
 
 from assets import CATEGORIES, SYMMETRIC
 from eval.baselines.diagnose_points_object import missed, pose_figures
-from eval.baselines.diagnosis_run import run_categories
-from eval.stereopose.scene_cache import add_scene_arguments
-from eval.stereopose.diagnose import evaluated_objects, fmt, object_counts
+from eval.stereopose.diagnose import evaluated_objects, fmt, object_counts, run_categories
 from eval.stereopose.diagnose_stats import distribution, fraction
+from eval.stereopose.scene_cache import add_scene_arguments
 
 FITS = ("network", "true_disparity", "true_uv", "true_keypoints")
 """The pose fits of a record (see the module docstring)."""
@@ -167,7 +166,7 @@ def main(argv: list[str] | None = None) -> dict:
                     "checkpoint": str(checkpoint), "split": args.split, "seed": args.seed,
                     "trained_render_settings": estimator.trained_render_settings}
     return run_categories(args, counts, render, lambda obs, info: diagnose_scene(estimator, obs, info, args.min_pixels),
-                          summarize_category, report_lines, result, args.out, "KeyPose diagnosis", checkpoint)
+                          summarize_category, report_lines, result, args.out, "KeyPose diagnosis")
 
 
 if __name__ == "__main__":

@@ -34,10 +34,9 @@ from pathlib import Path
 import numpy as np
 
 from eval.baselines.diagnose_points_object import FITS, diagnose_points_object, truth_in_crop
-from eval.baselines.diagnosis_run import run_categories
-from eval.stereopose.scene_cache import add_scene_arguments
-from eval.stereopose.diagnose import DIRECTIONS, evaluated_objects, fmt, object_counts, yaw_figures
+from eval.stereopose.diagnose import DIRECTIONS, evaluated_objects, fmt, object_counts, run_categories, yaw_figures
 from eval.stereopose.diagnose_stats import distribution, fraction
+from eval.stereopose.scene_cache import add_scene_arguments
 
 ESTIMATORS = ("spd_gtdepth", "sgpa_gtdepth")
 """The diagnosable estimators."""
@@ -159,7 +158,7 @@ def main(argv: list[str] | None = None) -> dict:
                     "n_points": estimator.config.model.n_points,
                     "trained_render_settings": estimator.trained_render_settings}
     return run_categories(args, counts, render, lambda obs, info: diagnose_scene(estimator, obs, info, args.min_pixels),
-                          summarize_category, report_lines, result, out, f"{estimator.name} diagnosis", checkpoint)
+                          summarize_category, report_lines, result, out, f"{estimator.name} diagnosis")
 
 
 if __name__ == "__main__":

@@ -41,23 +41,18 @@ def choose(tables: dict[str, dict], default: str) -> str:
 def collect(estimator, category: str, objects: int, seed: int, image_size, spp, min_pixels: int, max_scenes: int,
             render: tuple = ()) -> tuple[list[dict], dict]:
     """(one record per validation object of `category`, render settings)."""
+    from assets import SYMMETRIC
     from eval.baselines.diagnose_points_object import pose_figures
     from eval.stereopose.diagnose import evaluated_objects
-    from eval.stereopose.scene_cache import SceneSource, scan_scenes
+    from eval.stereopose.scene_cache import SceneSource, scene_records
     from perception import Observation
-    from assets import SYMMETRIC
 
-    rows: list[dict] = []
-
-    def per_scene(index: int, obs_dict: dict, info: dict) -> int:
-        obs = Observation.from_dict(obs_dict)
+    def records_of(obs_dict: dict, info: dict) -> list[dict]:
         estimator.last_failures = {}
-        estimates = {e.slot: e for e in estimator.estimate(obs)}
-        before = len(rows)
+        estimates = {e.slot: e for e in estimator.estimate(Observation.from_dict(obs_dict))}
+        rows = []
         for o in evaluated_objects(obs_dict, info, min_pixels):
-            if len(rows) >= objects:
-                break
-            base = {"category": category, "scene": index, "slot": o["slot"], "instance": o["instance"]}
+            base = {"category": category, "slot": o["slot"], "instance": o["instance"]}
             e = estimates.get(o["slot"])
             if e is None:
                 rows.append({**base, "solved": False, "reason": estimator.last_failures.get(o["slot"], "no estimate")})
@@ -65,11 +60,10 @@ def collect(estimator, category: str, objects: int, seed: int, image_size, spp, 
             symmetric = bool(SYMMETRIC[category] or not o["handle_visible"])
             rows.append({**base, **pose_figures(e.R, e.t, e.extents, e.extras["scale"], o, symmetric),
                          "signals": e.extras["signals"]})
-        return len(rows) - before
+        return rows
 
-    settings = scan_scenes(SceneSource("train", (category,), seed, tuple(image_size), spp, render=render),
-                           objects, max_scenes, per_scene)
-    return rows, settings
+    return scene_records(SceneSource("train", (category,), seed, tuple(image_size), spp, render=render),
+                         objects, max_scenes, records_of)
 
 
 def markdown(tables: dict, chosen: str, default: str) -> str:

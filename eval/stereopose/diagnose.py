@@ -32,6 +32,7 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -115,6 +116,37 @@ def write_report(out: Path, result: dict, title: str, header: str, lines: list[s
     print(f"wrote {out} and {out.with_suffix('.md')} ({result['wall_s']:.0f} s)")
 
 
+def run_categories(args: argparse.Namespace, counts: list[int], render: tuple,
+                   records_of: Callable[[dict, dict], list[dict]], summarize: Callable[[list[dict]], dict],
+                   report_lines: Callable[[str, dict], list[str]], result: dict, out: Path, title: str) -> dict:
+    """The loop of every diagnosis command (this one, `eval.baselines.diagnose_points`,
+    `eval.baselines.diagnose_keypose`; options from `scene_cache.add_scene_arguments`): for each
+    of args.categories, env scenes of that category alone from the scene cache (ground-truth maps
+    rendered, so all diagnoses share one cache), records_of(obs, info) per scene (the skipped
+    objects marked 'skipped') up to its count of `counts`, summarised and printed; then `result`
+    (with 'categories' and 'wall_s'; 'checkpoint' named in the header) written to `out` as JSON
+    and markdown."""
+    from eval.stereopose.scene_cache import SceneSource, scene_records
+
+    start = time.perf_counter()
+    result["categories"], lines = {}, []
+    for category, n in zip(args.categories, counts):
+        source = SceneSource(args.split, (category,), args.seed, tuple(args.image_size), args.spp,
+                             ground_truth_maps=True, render=render)
+        records, settings = scene_records(source, n, args.max_scenes, records_of)
+        measured = [r for r in records if "skipped" not in r]
+        summary = {**summarize(measured), "skipped": len(records) - len(measured)}
+        result["categories"][category] = {"summary": summary, "render": settings, "records": records}
+        category_lines = report_lines(category, summary)
+        lines += category_lines
+        print("\n".join(category_lines), flush=True)
+    result["wall_s"] = time.perf_counter() - start
+    render_config = json.dumps(next(iter(result["categories"].values()))["render"]["render_config"])
+    write_report(out, result, title, f"Checkpoint `{result['checkpoint']}`; render settings: `{render_config}`",
+                 lines)
+    return result
+
+
 def report_lines(category: str, s: dict) -> list[str]:
     """Human-readable lines of one category's summary."""
     lines = [f"== {category}: {s['objects']} objects"]
@@ -147,39 +179,27 @@ def report_lines(category: str, s: dict) -> list[str]:
     return lines
 
 
-def diagnose_category(estimator, category: str, objects: int, split: str, seed: int, image_size, spp,
-                      min_pixels: int, max_scenes: int, render: tuple = ()) -> tuple[list[dict], dict]:
-    """(per-object records, render settings) of one category."""
+def diagnose_scene(estimator, obs_dict: dict, info: dict, min_pixels: int) -> list[dict]:
+    """Records of the evaluated objects of one scene (info with 'maps'), in slot order."""
     from eval.stereopose.diagnose_objects import diagnose_object
-    from eval.stereopose.scene_cache import SceneSource, scan_scenes
     from perception import Observation
     from perception.stereopose.yaw import CANONICAL_CATEGORY
 
-    records: list[dict] = []
-
-    def per_scene(index: int, obs_dict: dict, info: dict) -> int:
-        obs = Observation.from_dict(obs_dict)
-        net = estimator.run_network(obs)
-        by_slot = {c.slot: b for b, c in enumerate(net.crops)}
-        before = len(records)
-        for o in evaluated_objects(obs_dict, info, min_pixels):
-            if len(records) >= objects:
-                break
-            if o["slot"] not in by_slot:
-                records.append({"category": category, "instance": o["instance"], "scene": index,
-                                "skipped": net.failures.get(o["slot"], "no crop")})
-                continue
-            b = by_slot[o["slot"]]
-            data = estimator.correspondences_of(obs, net, b, use_back=True)
-            canonical = "yaw_logits" in net.nocs and category == CANONICAL_CATEGORY
-            rec = diagnose_object(data, o, info["maps"], replace(estimator.solver_config, score_signals=True),
-                                  canonical, estimator.solve_crop(obs, net, b) if canonical else None)
-            records.append({"scene": index, **rec})
-        return len(records) - before
-
-    settings = scan_scenes(SceneSource(split, (category,), seed, tuple(image_size), spp, ground_truth_maps=True,
-                                       render=render), objects, max_scenes, per_scene)
-    return records, settings
+    obs = Observation.from_dict(obs_dict)
+    net = estimator.run_network(obs)
+    by_slot = {c.slot: b for b, c in enumerate(net.crops)}
+    records = []
+    for o in evaluated_objects(obs_dict, info, min_pixels):
+        if o["slot"] not in by_slot:
+            records.append({"category": o["category"], "instance": o["instance"],
+                            "skipped": net.failures.get(o["slot"], "no crop")})
+            continue
+        b = by_slot[o["slot"]]
+        data = estimator.correspondences_of(obs, net, b, use_back=True)
+        canonical = "yaw_logits" in net.nocs and o["category"] == CANONICAL_CATEGORY
+        records.append(diagnose_object(data, o, info["maps"], replace(estimator.solver_config, score_signals=True),
+                                       canonical, estimator.solve_crop(obs, net, b) if canonical else None))
+    return records
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -204,25 +224,12 @@ def main(argv: list[str] | None = None) -> dict:
     estimator = StereoPoseEstimator(args.checkpoint, device=args.device, solver=parse_overrides(args.solver))
     args.spp, render = render_choice(estimator.checkpoint, args.spp, args.render,
                                      args.render_as == "trained")
-    start = time.perf_counter()
     result: dict = {"command": "python -m eval.stereopose.diagnose " + " ".join(argv or sys.argv[1:]),
                     "checkpoint": str(estimator.checkpoint), "split": args.split, "seed": args.seed,
-                    "solver": {k: v for k, v in vars(estimator.solver_config).items()}, "categories": {}}
-    lines: list[str] = []
-    for category, n in zip(args.categories, counts):
-        records, settings = diagnose_category(estimator, category, n, args.split, args.seed, args.image_size,
-                                              args.spp, args.min_pixels, args.max_scenes, render)
-        measured = [r for r in records if "skipped" not in r]
-        summary = summarize_category(measured, estimator.solver_config.max_rescale)
-        summary["skipped"] = len(records) - len(measured)
-        result["categories"][category] = {"summary": summary, "render": settings, "records": records}
-        category_lines = report_lines(category, summary)
-        lines += category_lines
-        print("\n".join(category_lines), flush=True)
-    result["wall_s"] = time.perf_counter() - start
-    render = json.dumps(next(iter(result["categories"].values()))["render"]["render_config"])
-    write_report(args.out, result, "StereoPose diagnosis", f"Render settings: `{render}`", lines)
-    return result
+                    "solver": {k: v for k, v in vars(estimator.solver_config).items()}}
+    return run_categories(args, counts, render, lambda obs, info: diagnose_scene(estimator, obs, info, args.min_pixels),
+                          lambda measured: summarize_category(measured, estimator.solver_config.max_rescale),
+                          report_lines, result, args.out, "StereoPose diagnosis")
 
 
 if __name__ == "__main__":

@@ -89,7 +89,8 @@ class SolverConfig:
     'trimmed' at 0.02 was chosen on validation scenes of train instances (`python -m
     eval.stereopose.validate --grid extents_from=span,trimmed --grid extents_trim=0.01,0.02,0.05`,
     results/stereopose_validation_extents): bottle 3D50 AP 60.1 -> 72.4, table mean 69.5 -> 70.7;
-    the span's bottle widths were 1.12 / 1.30 x the true (x / z), from stray reconstruction points."""
+    with the span, 41 validation bottles came out 1.12 / 1.30 x as wide as the truth (x / z, median),
+    from stray reconstruction points."""
     extents_trim: float = 0.02
     """Quantile cut of 'trimmed' extents (ignored by the other modes)."""
     seed: int = 0

@@ -1,5 +1,6 @@
 """KeyPose's diagnosis on the three-object test scene (exact ray-cast masks) with the shipped
-checkpoint, and with its keypoints replaced by the projected truth, with and without a disparity error."""
+checkpoint (the `scene` fixture of conftest.py), and with its keypoints replaced by the projected
+truth, with and without a disparity error."""
 from __future__ import annotations
 
 import numpy as np
@@ -11,7 +12,6 @@ from eval.baselines.diagnose_keypose import (FITS, diagnose_keypose_object, diag
 from perception import Observation
 from perception.baselines.keypose_estimator import KeyPoseEstimator
 from perception.crops import stereo_boxes
-from tests.eval.baselines.test_diagnose_points import scene  # noqa: F401  (the shared scene fixture)
 
 
 @pytest.fixture(scope="module")

@@ -28,6 +28,7 @@ def test_choice_takes_the_best_mean_and_keeps_the_first_on_ties():
     assert choose(tables) == "2_better"
 
 
-def test_a_candidate_without_weights_is_refused(tmp_path):
+def test_a_candidate_without_weights_is_refused(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["--candidates", str(tmp_path)])
+    assert f"candidate {tmp_path} has no model.pt" in capsys.readouterr().err
