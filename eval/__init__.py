@@ -4,7 +4,7 @@ Modules (each usable on its own; nothing is re-exported here):
 
 - `eval.records`: JSON Lines records (`RecordWriter`, `make_record`, `read_records`, `RecordError`)
 - `eval.score`: `score_records(records) -> dict` (metrics.json) and `python -m eval.score RECORDS.jsonl`
-- `eval.errors`: per-record and per-pair errors (`evaluate`, `ErrorTable`) that scoring starts from
+- `eval.pose_errors`: per-record and per-pair errors (`evaluate`, `ErrorTable`) that scoring starts from
 - `eval.rotation`: rotation / translation errors with the symmetry rules
 - `eval.iou`: `iou_3d` (NOCS protocol, per axis) and `iou_oriented` (exact oriented-box IoU)
 - `eval.ap`: VOC all-point AP, thresholds and curves
@@ -12,5 +12,5 @@ Modules (each usable on its own; nothing is re-exported here):
 - `eval.stats`: Wilson interval, McNemar exact test, paired bootstrap
 - `eval.depth_metrics`: RMSE, MAE, REL, δ<1.05/1.10/1.25 on object pixels (the paper's Table II)
 - `eval.plots`, `eval.tables`: NOCS-style AP curves (PNG) and text / markdown tables
-- `eval.sample_records` (synthetic records for trying the scorer), `eval.speed_score` (scoring speed)
+- `studies.sample_records` (synthetic records for trying the scorer), `studies.speed.score_speed` (scoring speed)
 """

@@ -27,10 +27,10 @@ from pathlib import Path
 from tqdm import tqdm
 
 from common.atomic import atomic_write_text
-from eval.bench_config import DEFAULT_ESTIMATORS, BenchmarkConfig, scene_id
-from eval.bench_scene import make_estimators
-from eval.bench_store import RecordStore
-from eval.bench_workers import run_local, run_ray
+from eval.bench.config import DEFAULT_ESTIMATORS, BenchmarkConfig, scene_id
+from eval.bench.scene import make_estimators
+from eval.bench.store import RecordStore
+from eval.bench.workers import run_local, run_ray
 from eval.records import read_records
 from eval.render_check import render_setting_warnings, run_render_settings
 from eval.reports import grasp_bar_chart, qualitative_sheet

@@ -24,7 +24,7 @@ import numpy as np
 
 from assets import CATEGORIES
 from common.atomic import atomic_write_text
-from eval.bench_config import BenchmarkConfig
+from eval.bench.config import BenchmarkConfig
 from eval.benchmark import reported_scenes, run
 from eval.records import read_records
 from eval.stats import wilson_interval

@@ -11,9 +11,9 @@ import json
 from pathlib import Path
 
 from envs.transparent_grasp_env import TransparentGraspEnv
-from eval.bench_config import BenchmarkConfig, scene_id, scene_seed
-from eval.bench_scene import make_estimators
-from eval.bench_store import RecordStore
+from eval.bench.config import BenchmarkConfig, scene_id, scene_seed
+from eval.bench.scene import make_estimators
+from eval.bench.store import RecordStore
 from eval.estimate_guard import run_estimator
 from eval.records import drop_incomplete_tail
 from eval.stats import wilson_interval

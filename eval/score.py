@@ -44,7 +44,7 @@ import numpy as np
 from assets.categories import CATEGORIES
 from eval.ap import (CM_THRESHOLDS, DEGREE_THRESHOLDS, IOU_COLUMNS, IOU_THRESHOLDS, POSE_COLUMNS,
                      average_precision, mean_ap, meets, within)
-from eval.errors import ErrorTable, evaluate
+from eval.pose_errors import ErrorTable, evaluate
 from eval.nocs_protocol import nocs_category_aps
 from eval.records import read_records
 from eval.stats import mcnemar_exact, paired_bootstrap, wilson_interval

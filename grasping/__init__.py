@@ -12,7 +12,7 @@
 Modules: `config` (gripper, workspace, execution settings), `action` (the (8,) action and its
 checks), `gripper` (the PyBullet hand), `execution` (one attempt and its failure reasons),
 `templates` / `planner` / `filters` / `shapes` / `geometry` (planning). The oracle calibration
-and the speed timer run through the benchmark: `eval.calibration`, `eval.speed_grasping`.
+and the speed timer run through the benchmark: `eval.calibration`, `studies.speed.grasping_speed`.
 """
 from grasping.action import make_action, parse_action
 from grasping.config import MAX_OPENING, ExecutionConfig, GripperConfig, Workspace

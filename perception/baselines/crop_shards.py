@@ -2,7 +2,7 @@
 baselines train on, and streaming them through `ShardStream`.
 
 `left_depth` (n, S, S) float32 is the exact z-depth of the first surface at the left crop's
-pixel centres (0 = nothing hit), written by `python -m perception.datagen`.
+pixel centres (0 = nothing hit), written by `python -m perception.stereopose.datagen`.
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def load_crop_shard(path: str | Path, expected: int | None, crop_size: int,
         with np.load(path) as data:
             if DEPTH_FIELD not in data.files:
                 raise ValueError(f"{path}: no {DEPTH_FIELD!r} array; regenerate the shards with the current "
-                                 "`python -m perception.datagen` (it writes the ground-truth depth crop)")
+                                 "`python -m perception.stereopose.datagen` (it writes the ground-truth depth crop)")
             depth = data[DEPTH_FIELD]
         n = len(arrays["category"])
         if depth.shape != (n, crop_size, crop_size) or depth.dtype != np.float32:

@@ -5,7 +5,8 @@
 
 Modules: config (presets, JSON), backbone (ResNet-18 + PSP), attention (parallax attention),
 layers/head (SPD-style prior deformation), model, geometry/losses, shards/preprocess/data
-(loader), checkpoint, trainer/train (CLI), evaluate_nocs (CLI), benchmark (speed).
+(loader), crop_samples/datagen (training data and its command), checkpoint, training_task/train
+(the training command), evaluate_nocs (NOCS error), estimator, solver*, pose_score, yaw.
 """
 from perception.stereopose.checkpoint import CheckpointError, load_model, save_checkpoint
 from perception.stereopose.config import StereoPoseConfig, apply_overrides, get_config

@@ -28,7 +28,7 @@ from perception.api import Observation, PoseEstimate, PoseEstimator
 from perception.crops import CropBox, crop_image, stereo_boxes
 from perception.stereopose.checkpoint import TRAIN_FILE, CheckpointError, load_model
 from perception.stereopose.config import StereoPoseConfig
-from perception.stereopose.evaluate_nocs import resolve_device
+from perception.training.device import resolve_device
 from perception.stereopose.model import StereoPoseNet
 from perception.stereopose.preprocess import (nearest_source_index, normalize_rgb, pixels_to_uv, resize_rgb_area,
                                               sample_mask_pixels)
@@ -40,9 +40,9 @@ from perception.stereopose.yaw import CANONICAL_CATEGORY, decanonicalise, decode
 
 DEFAULT_CHECKPOINT = Path(assets.__file__).resolve().parent / "checkpoints" / "stereopose_cpu"
 """The shipped checkpoint (cpu config)."""
-MAKE_CHECKPOINT = ("python -m perception.datagen --split train --scenes N --out data/stereopose_train --workers 2 "
-                   "&& python -m perception.train --config cpu --data data/stereopose_train --out {path}")
-"""How to make the checkpoint when it is missing (see README / perception.train)."""
+MAKE_CHECKPOINT = ("python -m perception.stereopose.datagen --split train --scenes N --out data/stereopose_train --workers 2 "
+                   "&& python -m perception.stereopose.train --config cpu --data data/stereopose_train --out {path}")
+"""How to make the checkpoint when it is missing (see README / perception.stereopose.train)."""
 VIEWS = ("left", "right")
 
 
@@ -89,7 +89,7 @@ def prepare_object(obs: Observation, slot: int, category: str, config: StereoPos
                    n_points: int, seed: int, source_size: int | None = None) -> ObjectCrop | str:
     """Crops and sampled pixels of one slot, or the reason it cannot be estimated.
 
-    Resampled as the training data were (`perception.stereopose.datagen`, `.data`): the box is cut
+    Resampled as the training data were (`perception.stereopose.crop_samples`, `.data`): the box is cut
     at `source_size` (the stored crop side; default the model's) with bilinear RGB and
     nearest-pixel masks, then brought to the model's crop size by area (RGB) and nearest source
     pixel (mask). Pixels come from Generator((seed, slot, view)).

@@ -1,6 +1,6 @@
 """Config sections of the network parts StereoPose shares with the SPD baseline (REFERENCE "SPD"):
 the ResNet-18 + PSP colour backbone, the prior-deformation head and its loss weights. Each model's
-config extends them with its own fields (`perception.stereopose.config`, `perception.baselines.spd_config`).
+config extends them with its own fields (`perception.stereopose.config`, `perception.baselines.spd.config`).
 """
 from __future__ import annotations
 

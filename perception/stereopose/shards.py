@@ -77,7 +77,7 @@ class Manifest:
 def read_manifest(root: str | Path) -> Manifest:
     """Parse and check DIR/manifest.json; raise FileNotFoundError / ValueError naming the problem."""
     root = Path(root)
-    path, raw = read_manifest_json(root, FORMAT, ("crop_size", "split", "categories"), "python -m perception.datagen")
+    path, raw = read_manifest_json(root, FORMAT, ("crop_size", "split", "categories"), "python -m perception.stereopose.datagen")
     shards = [ShardInfo(root / e["file"], int(e["samples"]), tuple(e.get("scenes", (0, 0)))) for e in raw["shards"]]
     if not shards:
         raise ValueError(f"{path}: lists no shards")

@@ -23,11 +23,12 @@ import numpy as np
 
 from perception.stereopose.pose_score import (axis_agreement, pose_score, triangulation_inlier_ratio,
                                               view_inlier_ratio)
+from perception.stereopose.solver_error import SolverError
 from perception.stereopose.solver_geometry import (depth_rescale_factor, extents_mode_for, is_rotation,
                                                    robust_scale, shape_extents, spread_ratio, triangulate_rectified)
 from perception.stereopose.solver_matching import match_views
 from perception.stereopose.solver_pnp import solve_pnp_ransac
-from perception.stereopose.solver_types import (PoseSolution, SolveFailure, SolverConfig, SolverError,
+from perception.stereopose.solver_types import (PoseSolution, SolveFailure, SolverConfig,
                                                 StereoCorrespondences)
 from perception.similarity import SimilarityError, ransac_similarity
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from perception.stereopose.solver_types import SolverError
+from perception.stereopose.solver_error import SolverError
 
 
 @dataclass

@@ -69,7 +69,7 @@ class SolverConfig:
     """Fraction trimmed at each end of the per-point depth offsets (robust mean)."""
     max_rescale: float = 2.0
     """Largest accepted relative change |k - 1| of t by the rescale. 2.0 (was 0.3) was chosen on
-    validation scenes of train-split instances by `python -m eval.stereopose.validate`
+    validation scenes of train-split instances by `python -m studies.stereopose.validate`
     (results/stereopose_validation/): with the cpu checkpoint's squeezed mug NOCS, PnP's depth is
     systematically short (k ~ 1.3), and the stricter check dropped poses that the 3D25 / 3D50
     columns count as right while 10deg5cm AP stayed the same."""
@@ -87,7 +87,7 @@ class SolverConfig:
     s * the span between the extents_trim and 1 - extents_trim quantiles per axis for the
     axis-symmetric categories, the span for mugs (`solver_geometry.extents_mode_for`).
     'trimmed' at 0.02 was chosen on validation scenes of train instances (`python -m
-    eval.stereopose.validate --grid extents_from=span,trimmed --grid extents_trim=0.01,0.02,0.05`,
+    studies.stereopose.validate --grid extents_from=span,trimmed --grid extents_trim=0.01,0.02,0.05`,
     results/stereopose_validation_extents): bottle 3D50 AP 60.1 -> 72.4, table mean 69.5 -> 70.7;
     with the span, 41 validation bottles came out 1.12 / 1.30 x as wide as the truth (x / z, median),
     from stray reconstruction points."""
@@ -97,7 +97,7 @@ class SolverConfig:
     """Seed of the solver's own generator (pair sampling, Umeyama RANSAC)."""
     score: str = "stereo_yaw"
     """Decoupled mode's confidence score, a name of `perception.stereopose.pose_score.SCORES`,
-    chosen on validation scenes of train instances (`python -m eval.stereopose.validate`,
+    chosen on validation scenes of train instances (`python -m studies.stereopose.validate`,
     results/stereopose_validation): for the yaw-head checkpoint the geometric mean of the left and
     right inlier ratios times the yaw classifier's confidence left the smallest 10deg5cm
     recall - AP gap (10.7 points against 13.3 for the PnP inlier ratio, the score before).
@@ -213,7 +213,3 @@ class SolveFailure:
 
     reason: str
     info: dict = field(default_factory=dict)
-
-
-class SolverError(Exception):
-    """Raised inside the solver stages to abandon an object with a reason (caught by `solve`)."""

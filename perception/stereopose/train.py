@@ -1,6 +1,6 @@
 """Train StereoPose on shards.
 
-    python -m perception.train --config cpu --data DIR --out assets/checkpoints/stereopose_cpu
+    python -m perception.stereopose.train --config cpu --data DIR --out assets/checkpoints/stereopose_cpu
         [--val-data DIR] [--steps N | --epochs E] [--batch-size B] [--lr LR] [--seed S]
         [--resume] [--device auto|cpu|cuda] [--max-minutes M] [--set section.field=value ...]
         [--no-back-view] [--no-parallax-attention] [--no-epipolar-loss]
@@ -18,7 +18,7 @@ from pathlib import Path
 
 from perception.stereopose.config import StereoPoseConfig, get_config
 from perception.stereopose.shards import read_manifest
-from perception.stereopose.trainer import stereopose_training
+from perception.stereopose.training_task import stereopose_training
 from perception.training import cli
 
 ABLATIONS = (("no_back_view", "model.back_view"), ("no_parallax_attention", "model.parallax_attention"),
@@ -35,7 +35,7 @@ def _ablation_overrides(args: argparse.Namespace) -> list[str]:
     return [f"{key}=false" for flag, key in ABLATIONS if getattr(args, flag)]
 
 
-COMMAND = cli.TrainCommand(module="perception.train", doc=__doc__, presets=get_config,
+COMMAND = cli.TrainCommand(module="perception.stereopose.train", doc=__doc__, presets=get_config,
                            samples=lambda data, config: read_manifest(Path(data)).samples, build=stereopose_training,
                            add_arguments=_add_ablation_flags, overrides=_ablation_overrides,
                            summary_terms=("total", "nocs", "chamfer", "epipolar"))

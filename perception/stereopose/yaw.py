@@ -19,7 +19,7 @@ import math
 import numpy as np
 import torch
 
-from perception.stereopose.datagen import canonical_yaw, rotate_nocs
+from perception.stereopose.crop_samples import canonical_yaw, rotate_nocs
 from perception.stereopose.solver_geometry import shape_extents
 from perception.stereopose.solver_types import PoseSolution
 from physics.transforms import rot_y

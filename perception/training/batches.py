@@ -1,23 +1,19 @@
 """Batches for training and validation: collation, loaders, device copies, validation means.
 
     loader = make_loader(stream, batch_size=16, workers=1)      # stream: any IterableDataset of sample dicts
-    batches = stream_batches(open_stream, run)                    # the loop's start_epoch -> endless batches
-    validate = stream_validation(open_stream, run, loss)          # None without run.val_data
 
 `open_stream(root, **options)` opens a model's sample stream; options are seed, shuffle, augment,
-repeat, start_epoch and max_samples (each model's stream takes them all).
+repeat, start_epoch and max_samples (each model's stream takes them all); `perception.training.streams`
+builds the loop's batches and validation from it.
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable, Iterable, Iterator
+from typing import Callable, Iterable, Iterator
 
 import numpy as np
 import torch
 from torch import nn
 from torch.utils.data import DataLoader, IterableDataset, get_worker_info
-
-if TYPE_CHECKING:
-    from perception.training.loop import TrainRun
 
 Batch = dict[str, torch.Tensor]
 LossFn = Callable[[nn.Module, Batch], dict[str, torch.Tensor]]
@@ -88,46 +84,3 @@ def mean_terms(model: nn.Module, loss: LossFn, batches: Iterable[Batch], device:
             sums[k] = sums.get(k, 0.0) + float(v)
         n += 1
     return {k: v / max(n, 1) for k, v in sums.items()}
-
-
-def stream_batches(open_stream: OpenStream, run: "TrainRun") -> Callable[[int], Iterator[Batch]]:
-    """start_epoch -> endless shuffled, augmented training batches of `run.data`."""
-    t = run.config.train
-
-    def batches(start_epoch: int) -> Iterator[Batch]:
-        stream = open_stream(run.data, seed=run.seed, shuffle=True, augment=True, repeat=True,
-                             start_epoch=start_epoch)
-        return endless(make_loader(stream, t.batch_size, t.workers))
-    return batches
-
-
-def stream_validation(open_stream: OpenStream, run: "TrainRun", loss: LossFn,
-                      extra: Callable[[nn.Module, Batch], dict[str, torch.Tensor]] | None = None
-                      ) -> Callable[[nn.Module], dict[str, float]] | None:
-    """model -> mean loss terms (and `extra`) over `train.val_batches` batches of `run.val_data`,
-    in a fixed order without augmentation; None when the run has no validation data."""
-    if run.val_data is None:
-        return None
-    t = run.config.train
-
-    def validate(model: nn.Module) -> dict[str, float]:
-        stream = open_stream(run.val_data, seed=run.seed, shuffle=False, augment=False, repeat=False,
-                             start_epoch=0, max_samples=t.val_batches * t.batch_size)
-        return mean_terms(model, loss, make_loader(stream, t.batch_size, 0), run.device, extra)
-    return validate
-
-
-def stream_training(run: "TrainRun", *, title: str, model: nn.Module, loss: LossFn, open_stream: OpenStream,
-                    manifest_of: Callable, curve_terms: tuple[str, ...], info: dict | None = None,
-                    val_extra: Callable[[nn.Module, Batch], dict[str, torch.Tensor]] | None = None):
-    """The ModelTraining of a network trained on a sample stream: batches and validation from
-    `open_stream`, train.json's config name and data specs from `manifest_of(root)` (a manifest
-    with `samples` and `spec()`), plus `info`."""
-    from perception.training.loop import ModelTraining
-
-    manifest = manifest_of(run.data)
-    info = {"config": run.config.name, "data": manifest.spec(),
-            "val_data": manifest_of(run.val_data).spec() if run.val_data else None, **(info or {})}
-    return ModelTraining(title=f"{title} '{run.config.name}'", model=model, loss=loss,
-                         batches=stream_batches(open_stream, run), samples_per_epoch=manifest.samples,
-                         curve_terms=curve_terms, info=info, validate=stream_validation(open_stream, run, loss, val_extra))

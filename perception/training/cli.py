@@ -1,6 +1,6 @@
 """The command line every training command is built from (StereoPose and the baselines).
 
-    COMMAND = TrainCommand(module="perception.baselines.train_spd", doc=__doc__, presets=get_spd_config,
+    COMMAND = TrainCommand(module="perception.baselines.spd.train", doc=__doc__, presets=get_spd_config,
                            samples=spd_samples, build=spd_training)
     main = COMMAND.main                      # main(argv=None) -> the train.json record
 

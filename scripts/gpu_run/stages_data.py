@@ -111,7 +111,7 @@ def time_rendering(plan: RunPlan, deadline: float) -> dict:
 
 def datagen_config(plan: RunPlan, split: str, seed: int):
     """The DatagenConfig of the run's shards."""
-    from perception.stereopose.datagen import DatagenConfig
+    from perception.stereopose.crop_samples import DatagenConfig
 
     width, height = plan.image_size
     spp = {} if plan.datagen_spp is None else {"spp": plan.datagen_spp}
@@ -124,7 +124,7 @@ def render_shards(plan: RunPlan, split: str, deadline: float) -> dict:
     """Render the test shards (a fixed number of scenes) or the training shards (the plan's
     number, or until the orchestrator stops the stage at its deadline: every finished shard is
     already in the manifest, so what was rendered is kept)."""
-    from perception.datagen import generate
+    from perception.stereopose.datagen import generate
 
     backend, note = backend_for(plan)
     if split == "test":

@@ -12,7 +12,7 @@ from scripts.gpu_run.plan import RunPlan
 def eval_config(plan: RunPlan):
     """The pose evaluation's benchmark configuration: StereoPose from the exported checkpoint,
     fixed seed, stereo RGB only, `plan.eval_objects` objects per split, no grasps."""
-    from eval.bench_config import BenchmarkConfig
+    from eval.bench.config import BenchmarkConfig
 
     kwargs = {"checkpoint": str(plan.out_path("checkpoint")), "device": plan.device}
     return BenchmarkConfig(estimators=("stereopose",), estimator_kwargs={"stereopose": kwargs}, split="test",
@@ -40,7 +40,7 @@ def score_poses(plan: RunPlan, deadline: float) -> dict:
     import dataclasses
     import json
 
-    from eval.bench_store import RecordStore
+    from eval.bench.store import RecordStore
     from eval.benchmark import summarize_splits
     from eval.score import SPLITS
 

@@ -34,7 +34,7 @@ def _sigterm_as_interrupt(*_) -> None:
 def pick_config(plan: RunPlan, device: torch.device):
     """(config, step benchmark, notes): the first preset of `plan.configs` whose training step at its
     own batch size fits the device's memory, with the plan's overrides and loader workers."""
-    from perception.stereopose.speed import time_train_step
+    from studies.speed.stereopose_speed import time_train_step
     from perception.stereopose.config import apply_overrides, get_config
 
     notes = []
@@ -55,7 +55,7 @@ def pick_config(plan: RunPlan, device: torch.device):
 def train_until_deadline(plan: RunPlan, deadline: float) -> dict:
     """Benchmark the step, plan the steps that fit before the deadline, train (stopping on time)."""
     from perception.stereopose.config import apply_overrides
-    from perception.stereopose.trainer import TrainRun, train
+    from perception.stereopose.training_task import TrainRun, train
 
     signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     device = torch.device(plan.device)
@@ -116,7 +116,7 @@ def export_checkpoint(plan: RunPlan, deadline: float) -> dict:
 @torch.no_grad()
 def forward_ms_per_object(model, batch_sizes: tuple[int, ...], device: torch.device, repeats: int = 10) -> dict:
     """Network forward milliseconds per object at each batch size (random inputs, eval mode, synced)."""
-    from perception.stereopose.speed import random_batch
+    from studies.speed.stereopose_speed import random_batch
 
     out = {}
     for b in batch_sizes:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from eval.bench_config import BenchmarkConfig
+from eval.bench.config import BenchmarkConfig
 from eval.benchmark import main, run
 from eval.records import read_records
 

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from eval.bench_config import BenchmarkConfig
+from eval.bench.config import BenchmarkConfig
 from eval.benchmark import main, run
 from eval.records import read_records
 from tests.eval.test_benchmark import CLI_SMALL, SMALL, _content

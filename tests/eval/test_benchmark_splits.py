@@ -6,7 +6,7 @@ import json
 import pytest
 import torch
 
-from eval.bench_config import BenchmarkConfig
+from eval.bench.config import BenchmarkConfig
 from eval.benchmark import main, run
 from eval.records import read_records
 from perception.stereopose import StereoPoseNet, save_checkpoint

@@ -8,7 +8,7 @@ from eval.iou import iou_3d
 from eval.nocs_protocol import greedy_match, nocs_category_aps
 from eval.records import jsonable, make_record, validate_record
 from eval.rotation import is_symmetric, rotation_error_deg, translation_error_cm
-from eval.sample_records import synthesise
+from studies.sample_records import synthesise
 from eval.score import evaluate, score_records
 from physics.transforms import rot_y
 

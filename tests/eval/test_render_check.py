@@ -3,11 +3,11 @@ import re
 import shutil
 
 from envs.render_settings import read_render_settings, write_render_settings
-from eval.bench_config import BenchmarkConfig
+from eval.bench.config import BenchmarkConfig
 from eval.benchmark import check_estimators
 from eval.render_check import render_setting_warnings, run_render_settings, trained_render_settings
 from perception import make_estimator
-from perception.baselines.keypose_estimator import KEYPOSE_CHECKPOINT
+from perception.baselines.keypose.estimator import KEYPOSE_CHECKPOINT
 
 
 def test_run_settings_follow_the_benchmark_config():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from eval.records import RecordWriter, jsonable, make_record, read_records
-from eval.sample_records import synthesise, write_sample
+from studies.sample_records import synthesise, write_sample
 from eval.score import (
     AP_COLUMNS,
     COLUMNS,

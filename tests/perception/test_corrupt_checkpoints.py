@@ -8,8 +8,8 @@ import torch
 
 from perception import CheckpointError
 from perception.training.checkpoint import load_checkpoint, save_checkpoint
-from perception.baselines.spd_config import SPDConfig
-from perception.baselines.spd_model import SPDNet
+from perception.baselines.spd.config import SPDConfig
+from perception.baselines.spd.model import SPDNet
 from perception.stereopose.checkpoint import load_model
 from tests.perception.baselines.conftest import tiny_spd_config
 

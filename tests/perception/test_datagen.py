@@ -5,8 +5,8 @@ import pytest
 
 from assets import SYMMETRIC
 from perception.crops import CropBox
-from perception.datagen import generate
-from perception.stereopose.datagen import DatagenConfig
+from perception.stereopose.datagen import generate
+from perception.stereopose.crop_samples import DatagenConfig
 from perception.stereopose.shards import NOCS_DIVISOR, read_manifest
 
 CONFIG = DatagenConfig(split="train", seed=3, crop_size=32, width=160, height=120, fx=150.0, spp=2,
@@ -82,7 +82,7 @@ def test_rerun_resumes_and_regeneration_is_identical(data, tmp_path):
 
 
 def test_plan_windows_merges_only_while_a_compile_costs_more_than_the_extra_pixels():
-    from perception.stereopose.datagen import plan_windows
+    from perception.stereopose.crop_samples import plan_windows
 
     overlapping = [((10, 10, 50, 50), 0), ((20, 15, 50, 50), 0)]
     assert plan_windows(overlapping, compile_px=1000) == [((10, 10, 60, 55), {0})]

@@ -6,9 +6,9 @@ from pathlib import Path
 import pytest
 
 from perception.training.config import apply_overrides
-from perception.baselines.dfnet_config import get_dfnet_config
-from perception.baselines.keypose_config import get_keypose_config
-from perception.baselines.spd_config import get_spd_config
+from perception.baselines.dfnet.config import get_dfnet_config
+from perception.baselines.keypose.config import get_keypose_config
+from perception.baselines.spd.config import get_spd_config
 
 CROP_DATA = dict(split="train", seed=5, crop_size=32, width=160, height=120, fx=150.0, spp=2, num_objects=(2, 3),
                  min_pixels=40, scenes_per_shard=2, instances=1)
@@ -39,8 +39,8 @@ def tiny_keypose_config():
 @pytest.fixture(scope="session")
 def crop_shards(tmp_path_factory) -> Path:
     """Crop shards (with left_depth) of 3 tiny scenes, made by the lead's generator."""
-    from perception.datagen import generate
-    from perception.stereopose.datagen import DatagenConfig
+    from perception.stereopose.datagen import generate
+    from perception.stereopose.crop_samples import DatagenConfig
 
     out = tmp_path_factory.mktemp("crop_shards")
     generate(DatagenConfig(**CROP_DATA), scenes=3, out=out)
@@ -50,8 +50,8 @@ def crop_shards(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def depth_frames(tmp_path_factory) -> Path:
     """Depth-completion shards of 3 tiny frames (160 x 120 sensor, stored 80 x 60)."""
-    from perception.baselines.depth_data import generate
-    from perception.baselines.depth_frames import FrameConfig
+    from perception.baselines.dfnet.datagen import generate
+    from perception.baselines.dfnet.frames import FrameConfig
 
     out = tmp_path_factory.mktemp("depth_frames")
     generate(FrameConfig(**FRAME_DATA), scenes=3, out=out, progress=False)
@@ -76,9 +76,9 @@ def tiny_checkpoints(tmp_path_factory, crop_shards) -> dict[str, Path]:
     import torch
 
     from perception.training.checkpoint import save_checkpoint
-    from perception.baselines.dfnet import DFNet
-    from perception.baselines.spd_model import SPDNet
-    from perception.baselines.train_keypose import keypose_model
+    from perception.baselines.dfnet.model import DFNet
+    from perception.baselines.spd.model import SPDNet
+    from perception.baselines.keypose.train import keypose_model
 
     root = tmp_path_factory.mktemp("checkpoints")
     torch.manual_seed(0)

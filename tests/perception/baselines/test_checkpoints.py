@@ -5,12 +5,12 @@ import torch
 
 from perception.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from perception.training.config import apply_overrides, config_from_json, config_to_json
-from perception.baselines.dfnet import DFNet
-from perception.baselines.dfnet_config import DFNetConfig
-from perception.baselines.keypose_config import KeyPoseConfig
-from perception.baselines.keypose_model import KeyPoseNet
-from perception.baselines.spd_config import SPDConfig
-from perception.baselines.spd_model import SPDNet
+from perception.baselines.dfnet.model import DFNet
+from perception.baselines.dfnet.config import DFNetConfig
+from perception.baselines.keypose.config import KeyPoseConfig
+from perception.baselines.keypose.model import KeyPoseNet
+from perception.baselines.spd.config import SPDConfig
+from perception.baselines.spd.model import SPDNet
 from tests.perception.baselines.conftest import tiny_dfnet_config, tiny_keypose_config, tiny_spd_config
 
 CASES = [(tiny_dfnet_config, DFNetConfig, lambda c: DFNet(c.model)),

@@ -3,11 +3,11 @@ import pytest
 
 from assets import CATEGORIES
 from eval.depth_metrics import depth_metrics
-from perception.baselines.depth_data import generate
-from perception.baselines.depth_dataset import crop_window, prepare_depth_frame
-from perception.baselines.depth_frames import FrameConfig, downsample_frame, downsampled_intrinsics
-from perception.baselines.depth_shards import load_depth_shard, read_depth_manifest
-from perception.baselines.dfnet_config import DepthDataConfig
+from perception.baselines.dfnet.datagen import generate
+from perception.baselines.dfnet.dataset import crop_window, prepare_depth_frame
+from perception.baselines.dfnet.frames import FrameConfig, downsample_frame, downsampled_intrinsics
+from perception.baselines.dfnet.shards import load_depth_shard, read_depth_manifest
+from perception.baselines.dfnet.config import DepthDataConfig
 from tests.perception.baselines.conftest import FRAME_DATA
 
 
@@ -95,8 +95,8 @@ def test_crop_window_stays_inside_and_refuses_oversized_crops():
 
 
 def test_table_two_evaluation_matches_the_metrics_module(depth_frames, tiny_checkpoints, tmp_path):
-    from perception.baselines.depth_completion import DepthCompleter
-    from eval.depth_table import evaluate_depth, format_table, main
+    from perception.baselines.dfnet.completion import DepthCompleter
+    from studies.depth_table import evaluate_depth, format_table, main
 
     result = evaluate_depth(depth_frames, DepthCompleter(tiny_checkpoints["dfnet"], "cpu"), progress=False)
     assert result["frames"] == 3

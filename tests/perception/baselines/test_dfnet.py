@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 import torch
 
-from perception.baselines.depth_loss import DepthCompletionLoss, backproject, surface_normals
-from perception.baselines.dfnet import DFNet, normalise_depth
-from perception.baselines.dfnet_config import DepthLossConfig, DFNetModelConfig, get_dfnet_config
+from perception.baselines.dfnet.loss import DepthCompletionLoss, backproject, surface_normals
+from perception.baselines.dfnet.model import DFNet, normalise_depth
+from perception.baselines.dfnet.config import DepthLossConfig, DFNetModelConfig, get_dfnet_config
 from tests.perception.baselines.conftest import tiny_dfnet_config
 
 K = torch.tensor([[[60.0, 0, 20.0], [0, 60.0, 15.0], [0, 0, 1]]])

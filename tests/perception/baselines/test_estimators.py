@@ -7,7 +7,7 @@ import pytest
 
 from perception import Observation, list_estimators, make_estimator
 from perception.training.checkpoint import CheckpointError
-from perception.baselines.depth_completion import DepthCompleter
+from perception.baselines.dfnet.completion import DepthCompleter
 
 
 def _kwargs(name, checkpoints):

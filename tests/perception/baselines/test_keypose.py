@@ -3,13 +3,13 @@ import pytest
 import torch
 
 from assets import CATEGORIES, make_asset
-from perception.baselines.keypoints import (KEYPOINT_NAMES, MAX_KEYPOINTS, category_keypoint_table,
+from perception.baselines.keypose.keypoints import (KEYPOINT_NAMES, MAX_KEYPOINTS, category_keypoint_table,
                                             cyclic_orderings, keypoints_of, padded_orderings)
-from perception.baselines.keypose_data import keypose_stream
-from perception.baselines.keypose_loss import KeyPoseLoss
-from perception.baselines.keypose_model import KeyPoseNet, soft_argmax
+from perception.baselines.keypose.data import keypose_stream
+from perception.baselines.keypose.loss import KeyPoseLoss
+from perception.baselines.keypose.model import KeyPoseNet, soft_argmax
 from perception.baselines.shard_stream import make_loader
-from perception.baselines.stereo_keypoints import triangulate_crops
+from perception.baselines.keypose.stereo_keypoints import triangulate_crops
 from tests.perception.baselines.conftest import tiny_keypose_config
 
 

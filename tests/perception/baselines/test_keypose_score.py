@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eval.baselines.validate_keypose import choose
-from perception.baselines.keypose_score import KEYPOSE_SCORES, keypose_score, keypose_signals
+from studies.baselines.validate_keypose import choose
+from perception.baselines.keypose.score import KEYPOSE_SCORES, keypose_score, keypose_signals
 
 
 def test_signals_follow_the_stereo_geometry():
@@ -30,7 +30,7 @@ def test_scores_fall_as_the_uncertainty_grows(score):
 def test_unknown_score_is_refused():
     with pytest.raises(ValueError, match="unknown KeyPose score"):
         keypose_score({}, "confidence")
-    from perception.baselines.keypose_estimator import KeyPoseEstimator
+    from perception.baselines.keypose.estimator import KeyPoseEstimator
     with pytest.raises(ValueError, match="unknown KeyPose score"):
         KeyPoseEstimator(device="cpu", score="confidence")
 

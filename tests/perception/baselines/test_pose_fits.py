@@ -6,9 +6,9 @@ import torch
 
 from assets import CATEGORIES
 from perception.baselines.crop_points import backproject, crop_to_full
-from perception.baselines.keypoints import keypoints_of
-from perception.baselines.keypose_estimator import fit_keypoints
-from perception.baselines.stereo_keypoints import full_disparity, project_to_crops, triangulate_crops
+from perception.baselines.keypose.keypoints import keypoints_of
+from perception.baselines.keypose.estimator import fit_keypoints
+from perception.baselines.keypose.stereo_keypoints import full_disparity, project_to_crops, triangulate_crops
 from perception.similarity import (SimilarityError, extents_from_reconstruction, nocs_pose, ransac_similarity, umeyama,
                                               umeyama_batch)
 from perception.stereopose.preprocess import pixels_to_uv

@@ -10,15 +10,15 @@ import pytest
 import torch
 
 from perception import CheckpointError, list_estimators, make_estimator
-from perception.baselines import train_sgpa
-from perception.baselines.sgpa_config import SGPAConfig, SGPALossConfig, SGPAModelConfig, get_sgpa_config
-from perception.baselines.sgpa_estimator import MAKE_SGPA, SGPA_CHECKPOINT, SGPAEstimator
-from perception.baselines.sgpa_loss import SGPALoss
-from perception.baselines.sgpa_model import SGPANet
+from perception.baselines.sgpa import train as train_sgpa
+from perception.baselines.sgpa.config import SGPAConfig, SGPALossConfig, SGPAModelConfig, get_sgpa_config
+from perception.baselines.sgpa.estimator import MAKE_SGPA, SGPA_CHECKPOINT, SGPAEstimator
+from perception.baselines.sgpa.loss import SGPALoss
+from perception.baselines.sgpa.model import SGPANet
 from perception.baselines.shard_stream import make_loader
-from perception.baselines.spd_config import SPDConfig, get_spd_config
-from perception.baselines.spd_data import spd_stream
-from perception.baselines.spd_loss import SPDLoss
+from perception.baselines.spd.config import SPDConfig, get_spd_config
+from perception.baselines.spd.data import spd_stream
+from perception.baselines.spd.loss import SPDLoss
 from perception.stereopose.losses import chamfer_squared
 from perception.training.checkpoint import CHECKPOINT_ROOT, load_checkpoint, load_state_dict, save_checkpoint
 from perception.training.config import apply_overrides
@@ -157,7 +157,7 @@ def test_a_missing_checkpoint_names_the_directory_and_the_command_that_makes_it(
     assert name in list_estimators()
     assert SGPA_CHECKPOINT == CHECKPOINT_ROOT / "sgpa"
     assert inspect.signature(SGPAEstimator.__init__).parameters["checkpoint"].default == SGPA_CHECKPOINT
-    assert "python -m perception.baselines.train_sgpa --config cpu" in MAKE_SGPA
+    assert "python -m perception.baselines.sgpa.train --config cpu" in MAKE_SGPA
     with pytest.raises(CheckpointError, match=f"{re.escape(str(tmp_path / 'sgpa'))}.*{re.escape(MAKE_SGPA)}"):
         make_estimator(name, checkpoint=tmp_path / "sgpa", device="cpu")
 
@@ -181,7 +181,7 @@ def test_training_command_writes_resumes_and_its_checkpoint_loads_into_every_var
     out = tmp_path / "sgpa"
     first = train_sgpa.main(_argv(sphere_shards, out, 3))
     assert first["steps"] == 3 and first["finished"] and first["final_val"] is not None
-    assert first["command"].startswith("python -m perception.baselines.train_sgpa ")
+    assert first["command"].startswith("python -m perception.baselines.sgpa.train ")
     assert "lowrank" in first["final_losses"] and first["parameters"] == sum(
         p.numel() for p in SGPANet(tiny_sgpa_config().model).parameters())
     for name in ("model.pt", "config.json", "train.json", "loss_log.jsonl", "loss_curve.png", "resume/state.pt"):
@@ -210,7 +210,7 @@ def test_training_command_writes_resumes_and_its_checkpoint_loads_into_every_var
 
 
 def _tiny_dfnet():
-    from perception.baselines.dfnet import DFNet
+    from perception.baselines.dfnet.model import DFNet
 
     config = tiny_dfnet_config()
     return DFNet(config.model), config, {"command": "tests"}

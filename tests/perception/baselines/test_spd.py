@@ -2,12 +2,12 @@ import numpy as np
 import pytest
 import torch
 
-from perception.baselines.depth_augment import blobs_covering, corrupt_depth
+from perception.baselines.spd.depth_augment import blobs_covering, corrupt_depth
 from perception.baselines.shard_stream import make_loader
-from perception.baselines.spd_config import SPDDataConfig, get_spd_config
-from perception.baselines.spd_data import spd_stream
-from perception.baselines.spd_loss import SPDLoss
-from perception.baselines.spd_model import SPDNet
+from perception.baselines.spd.config import SPDDataConfig, get_spd_config
+from perception.baselines.spd.data import spd_stream
+from perception.baselines.spd.loss import SPDLoss
+from perception.baselines.spd.model import SPDNet
 from tests.perception.baselines.conftest import tiny_spd_config
 
 

@@ -4,7 +4,9 @@ import json
 import pytest
 import torch
 
-from perception.baselines import train_dfnet, train_keypose, train_spd
+from perception.baselines.dfnet import train as train_dfnet
+from perception.baselines.keypose import train as train_keypose
+from perception.baselines.spd import train as train_spd
 from perception.training.checkpoint import CheckpointError
 from tests.perception.baselines.conftest import TINY_DFNET, TINY_KEYPOSE, TINY_SPD
 

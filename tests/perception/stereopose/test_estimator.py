@@ -68,7 +68,7 @@ def test_batched_and_one_by_one_forward_passes_agree(tiny_checkpoint, env_observ
 
 def test_missing_checkpoint_names_the_path_and_the_command(tmp_path):
     missing = tmp_path / "nowhere"
-    with pytest.raises(CheckpointError, match="perception.train") as err:
+    with pytest.raises(CheckpointError, match="perception.stereopose.train") as err:
         StereoPoseEstimator(missing, device="cpu")
     assert str(missing) in str(err.value)
 
@@ -137,7 +137,7 @@ def test_a_yaw_head_estimator_turns_exact_canonical_mug_nocs_back_to_the_true_po
     """Exact view-canonical NOCS of the scene's mug (what a perfect yaw-head network predicts)
     and yaw logits peaked at the true turn give the object's pose; logits 40 deg off give a pose
     about 40 deg off (handle visible: the error counts)."""
-    from perception.stereopose.datagen import canonical_yaw, rotate_nocs
+    from perception.stereopose.crop_samples import canonical_yaw, rotate_nocs
     from perception.stereopose.estimator import NetworkPass
     from perception.stereopose.yaw import soft_targets
     from physics.transforms import rot_y

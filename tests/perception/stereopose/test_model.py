@@ -2,7 +2,7 @@ import pytest
 import torch
 
 from perception.stereopose.backbone import PSPFeatures, ResNet18
-from perception.stereopose.speed import random_batch
+from studies.speed.stereopose_speed import random_batch
 from perception.stereopose.config import apply_overrides, get_config
 from perception.stereopose.layers import BroadcastConcatLinear, CategorySliceLinear
 from perception.stereopose.losses import StereoPoseLoss

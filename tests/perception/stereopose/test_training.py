@@ -5,13 +5,13 @@ import sys
 import pytest
 import torch
 
-from perception.stereopose import evaluate_nocs
+from studies.stereopose import nocs_error
 from perception.stereopose.checkpoint import CheckpointError, load_model, save_checkpoint
 from perception.stereopose.data import ShardDataset, collate
 from perception.stereopose.losses import StereoPoseLoss
 from perception.stereopose.model import StereoPoseNet
 from perception.stereopose.train import main as train_main
-from perception.stereopose.trainer import epipolar_scale, learning_rate
+from perception.stereopose.training_task import epipolar_scale, learning_rate
 from tests.perception.stereopose.conftest import TINY, tiny_config
 
 
@@ -101,7 +101,7 @@ def test_training_command_writes_a_checkpoint_resumes_and_evaluates(tmp_path, sh
     for name in ("model.pt", "config.json", "train.json", "loss_log.jsonl", "loss_curve.png", "resume/state.pt"):
         assert (out / name).is_file(), name
     record = json.loads((out / "train.json").read_text())
-    assert record["data"]["samples"] == 12 and "perception.train" in record["command"]
+    assert record["data"]["samples"] == 12 and "perception.stereopose.train" in record["command"]
     assert set(record["final_losses"]) >= {"total", "nocs", "chamfer", "epipolar", "entropy", "deform"}
     assert (out / "model.pt").stat().st_size < 25e6
     resumed = train_main(tiny_cli(shard_dir, out, "--steps", "6", "--resume"))
@@ -112,7 +112,7 @@ def test_training_command_writes_a_checkpoint_resumes_and_evaluates(tmp_path, sh
     assert steps == [2, 4, 6]
     with pytest.raises(CheckpointError, match="differs"):
         train_main(tiny_cli(shard_dir, out, "--steps", "8", "--resume", "--no-back-view"))
-    result = evaluate_nocs.main(["--checkpoint", str(out), "--data", str(shard_dir), "--batch-size", "4"])
+    result = nocs_error.main(["--checkpoint", str(out), "--data", str(shard_dir), "--batch-size", "4"])
     assert result["samples"] == 12
     assert set(result["maps"]) == {"left_front", "left_back", "right_front", "right_back"}
     assert 0 < result["front_l1"] < 3 and json.loads((out / "nocs_eval.json").read_text())["samples"] == 12
@@ -121,11 +121,11 @@ def test_training_command_writes_a_checkpoint_resumes_and_evaluates(tmp_path, sh
 def test_ablation_run_without_back_view_evaluates_front_maps_only(tmp_path, shard_dir):
     out = tmp_path / "front_only"
     train_main(tiny_cli(shard_dir, out, "--steps", "2", "--no-back-view", "--no-epipolar-loss"))
-    result = evaluate_nocs.main(["--checkpoint", str(out), "--data", str(shard_dir)])
+    result = nocs_error.main(["--checkpoint", str(out), "--data", str(shard_dir)])
     assert set(result["maps"]) == {"left_front", "right_front"} and "back_l1" not in result
 
 
 def test_module_entry_point_runs():
-    done = subprocess.run([sys.executable, "-m", "perception.train", "--help"], capture_output=True, text=True,
+    done = subprocess.run([sys.executable, "-m", "perception.stereopose.train", "--help"], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 0 and "--no-parallax-attention" in done.stdout

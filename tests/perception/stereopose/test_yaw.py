@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from assets import CATEGORIES
 from perception.stereopose.data import ShardDataset, make_loader
-from perception.stereopose.datagen import canonical_yaw
+from perception.stereopose.crop_samples import canonical_yaw
 from perception.stereopose.losses import StereoPoseLoss
 from perception.stereopose.model import StereoPoseNet
 from perception.stereopose.solver_types import PoseSolution

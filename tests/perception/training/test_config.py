@@ -5,9 +5,9 @@ import json
 
 import pytest
 
-from perception.baselines.dfnet_config import DFNetConfig, get_dfnet_config
-from perception.baselines.keypose_config import KeyPoseConfig, get_keypose_config
-from perception.baselines.spd_config import SPDConfig, get_spd_config
+from perception.baselines.dfnet.config import DFNetConfig, get_dfnet_config
+from perception.baselines.keypose.config import KeyPoseConfig, get_keypose_config
+from perception.baselines.spd.config import SPDConfig, get_spd_config
 from perception.stereopose.config import StereoPoseConfig, StereoPoseTrainConfig, get_config
 from perception.training.checkpoint import CHECKPOINT_ROOT, load_config
 from perception.training.config import RunConfig, TrainConfig, apply_overrides, config_to_json, from_dict

@@ -1,3 +1,0 @@
-"""StereoPose-specific evaluation tools: the NOCS diagnosis (`python -m eval.stereopose.diagnose`)
-and the validation of the solver's thresholds and pose score (`python -m eval.stereopose.validate`),
-on renders cached per render setting (`scene_cache`)."""

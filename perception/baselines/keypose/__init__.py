@@ -1,0 +1,1 @@
+"""KeyPose-style stereo keypoint estimator: network, data, loss, pose fit and score, training."""

@@ -1,0 +1,1 @@
+"""SPD-style RGB-D category-level estimator (shape prior deformation), its data and training."""

@@ -1,0 +1,1 @@
+"""Speed studies: StereoPose's network and solver, the rivals' training steps, scoring, grasping."""
