@@ -23,11 +23,12 @@ $(LLVM): scripts/ensure_llvm.sh | $(PY)
 
 install: $(STAMP) $(LLVM)
 
+# test: the fast tier (<= 5 min on 2 cores); test-all adds the end-to-end and slow tests (CI runs it).
 test: install
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -m "not slow" --timeout 180
 
 test-all: install
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --timeout 900
 
 demo: install
 	$(PY) -m envs.demo --out out/demo
