@@ -1,6 +1,7 @@
 """Users' own meshes (obj, ply, stl, glb) as glass assets of a given category."""
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +48,10 @@ def load_mesh_asset(path: str | Path, category: str, *, rotation: np.ndarray | N
     if not path.is_file():
         raise MeshFileError(f"{path}: no such file")
     try:
-        loaded = trimesh.load(path, force="mesh", process=False)  # raw: processing would drop NaN vertices
+        data = path.read_bytes()
+        text = _utf8_text(data, path.suffix.lower())
+        source = {"file_obj": path} if text is data else {"file_obj": io.BytesIO(text), "file_type": path.suffix.lower()[1:]}
+        loaded = trimesh.load(**source, force="mesh", process=False)  # raw: processing would drop NaN vertices
     except Exception as err:  # trimesh raises many types for corrupt files
         raise MeshFileError(f"{path}: unreadable mesh file ({type(err).__name__}: {err})") from err
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
@@ -81,6 +85,27 @@ def load_mesh_asset(path: str | Path, category: str, *, rotation: np.ndarray | N
     return GlassAsset(category, "external", 0, name or path.stem, shape.vertices, shape.faces, labels,
                       {"source": str(path), "scale": float(scale),
                        "rotation": None if rotation is None else rotation.tolist()})
+
+
+def _utf8_text(data: bytes, suffix: str) -> bytes:
+    """`data` with its text parts as UTF-8: an OBJ, an ASCII STL or a PLY header that is not valid
+    UTF-8 is read as Latin-1 (every byte is a character; the numbers are ASCII either way), so a
+    comment or name in another 8-bit encoding does not make the file unreadable. Binary parts
+    (GLB, binary STL, a binary PLY body) and valid UTF-8 come back as the same object."""
+    try:
+        data.decode("utf-8")
+        return data
+    except UnicodeDecodeError:
+        pass
+    binary_stl = len(data) >= 84 and len(data) == 84 + 50 * int.from_bytes(data[80:84], "little")
+    if suffix == ".obj" or (suffix == ".stl" and not binary_stl):
+        return data.decode("latin-1").encode("utf-8")
+    if suffix == ".ply":
+        end = data.find(b"end_header")
+        if end >= 0:
+            end += len(b"end_header")
+            return data[:end].decode("latin-1").encode("utf-8") + data[end:]
+    return data
 
 
 def _handle_labels(shape: Shape, min_radius: float | None) -> np.ndarray:

@@ -1,3 +1,5 @@
+import sys
+
 import numpy as np
 import pytest
 import trimesh
@@ -74,3 +76,36 @@ def test_nan_vertices_and_non_positive_scales_are_named(tmp_path):
     for scale in (-1.0, 0.0, float("nan")):
         with pytest.raises(ValueError, match="scale must be a positive finite number"):
             load_mesh_asset(good, "cup", scale=scale)
+
+
+@pytest.mark.parametrize("suffix", [".obj", ".ply", ".stl"])
+def test_a_text_mesh_with_latin1_bytes_loads_without_charset_detection(tmp_path, monkeypatch, suffix):
+    """A comment or name in Latin-1 (not valid UTF-8) loads as the same mesh, also where trimesh's
+    optional charset detector is not installed."""
+    monkeypatch.setitem(sys.modules, "charset_normalizer", None)  # an install without it
+    cup = make_asset("cup", "test", 2)
+    clean = tmp_path / f"clean{suffix}"
+    if suffix == ".stl":
+        clean.write_text(trimesh.exchange.stl.export_stl_ascii(cup.mesh))
+    else:
+        cup.mesh.export(clean, **({"encoding": "ascii"} if suffix == ".ply" else {}))
+    data = clean.read_bytes()
+    after_format = data.index(b"\n", data.index(b"\n") + 1) + 1  # a PLY comment follows its format line
+    word = "mod\xe8le".encode("latin-1")
+    latin = {".obj": b"# " + word + b"\n" + data, ".ply": data[:after_format] + b"comment " + word + b"\n"
+             + data[after_format:], ".stl": data[:5] + b" " + word + data[5:]}[suffix]
+    with pytest.raises(UnicodeDecodeError):
+        latin.decode("utf-8")
+    path = tmp_path / f"latin{suffix}"
+    path.write_bytes(latin)
+    loaded, reference = load_mesh_asset(path, "cup"), load_mesh_asset(clean, "cup")
+    np.testing.assert_array_equal(loaded.vertices, reference.vertices)
+    np.testing.assert_array_equal(loaded.faces, reference.faces)
+
+
+def test_a_binary_stl_with_a_latin1_header_is_read_as_binary(tmp_path):
+    cup = make_asset("cup", "test", 2)
+    path = tmp_path / "cup.stl"
+    data = trimesh.exchange.stl.export_stl(cup.mesh)
+    path.write_bytes("mod\xe8le".encode("latin-1").ljust(80, b" ") + data[80:])
+    np.testing.assert_allclose(load_mesh_asset(path, "cup").extents, cup.extents, atol=1e-6)
