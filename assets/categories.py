@@ -1,4 +1,4 @@
-"""Category names, ids and splits (DESIGN §3)."""
+"""Category names, ids and splits (docs/design.md §nocs)."""
 from __future__ import annotations
 
 CATEGORIES: tuple[str, ...] = ("bottle", "cup", "mug")

@@ -19,7 +19,7 @@ MAX_DRAWS = 50
 class GlassAsset:
     """A closed glass solid in its canonical (NOCS) frame.
 
-    Frame (DESIGN §3): origin at the centre of the tight bounding box, y up (axis of revolution),
+    Frame (docs/design.md §nocs): origin at the centre of the tight bounding box, y up (axis of revolution),
     a mug's handle along +x. Units: metres.
     """
 

@@ -1,4 +1,4 @@
-"""Mitsuba backend choice (DESIGN §4): cuda -> llvm (libLLVM >= 17) -> scalar.
+"""Mitsuba backend choice (docs/design.md §rendering): cuda -> llvm (libLLVM >= 17) -> scalar.
 
 drjit 1.5's LLVM backend aborts the whole process with LLVM 15 and `set_variant` succeeds anyway
 (the crash comes with the first kernel), so every candidate is probed in a subprocess that

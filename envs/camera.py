@@ -47,7 +47,7 @@ def translation(x: float, y: float, z: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class StereoRig:
-    """A rectified stereo pair plus the active-stereo IR pair (DESIGN §3, §4)."""
+    """A rectified stereo pair plus the active-stereo IR pair (docs/design.md §frames)."""
 
     intrinsics: Intrinsics
     T_world_left: np.ndarray

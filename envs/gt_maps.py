@@ -1,4 +1,4 @@
-"""Exact ground truth by ray casting the straight (unrefracted) camera rays (issue 3, paper §III-B).
+"""Exact ground truth by ray casting the straight (unrefracted) camera rays (paper §III-B; docs/design.md §nocs).
 
 Per view: the instance mask (first hit), the z-depth of the first surface, and for each object
 the front and back NOCS maps — the NOCS of the nearest and of the farthest intersection of the

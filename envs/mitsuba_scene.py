@@ -38,13 +38,13 @@ class RenderConfig:
     width: int = 640
     height: int = 480
     spp: int = 4
-    """Samples per pixel for the RGB views. 4 + OIDN: glass pixels ~6 dB cleaner than the old
-    16 spp raw in about a third to a half of its time (results/render_quality.json); above 4 spp
-    the denoised glass PSNR rises only slowly (8 spp: +0.7 dB for ~1.5x the time)."""
+    """Samples per pixel for the RGB views. 4 + OIDN: glass pixels ~6 dB cleaner than 16 spp
+    raw in about a third to a half of its time (results/render_quality.json); above 4 spp the
+    denoised glass PSNR rises only slowly (8 spp: +0.7 dB for ~1.5x the time; docs/decisions.md)."""
     ir_spp: int = 4
     """Samples per pixel for the IR views. 4 halves the IR time of 8 and the sensor still fails on
-    glass as before (results/sensor_study.json: glass 57.4 % missing / 94.3 % wrong, was 59.5 /
-    92.9 at 8 spp before issue 14; opaque twin 5.3 / 4.8, was 4.6 / 4.4; table unchanged)."""
+    glass (results/sensor_study.json: glass 57.4 % missing / 94.3 % wrong, opaque twin 5.3 / 4.8 %;
+    docs/decisions.md)."""
     denoise: bool = True
     """Denoise the RGB views with Intel Open Image Denoise (IR views stay raw)."""
     denoise_guides: str = "none"
@@ -55,8 +55,8 @@ class RenderConfig:
     """Mitsuba sampler of every view: one of SAMPLERS ("stratified"/"multijitter" round spp up
     to a square, "ldsampler" to a power of two)."""
     sample_dark_lights: bool = False
-    """Give unused (radiance 0) area lights emitter-sampling weight 1 as before issue 14; only
-    for reproducing the old noise in comparisons."""
+    """Give unused (radiance 0) area lights emitter-sampling weight 1, as the rendering of the
+    16-spp checkpoints did; off, they get no samples. Only for comparisons with that noise."""
     max_depth: int = 16
     """Path length limit; thick glass needs many interfaces."""
     max_objects: int = 8

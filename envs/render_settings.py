@@ -23,8 +23,8 @@ denoising and its guides, sampler, path depth, and whether dark lights took emit
 
 BEFORE_ISSUE_14 = {"image_size": [640, 480], "spp": 16, "ir_spp": 8, "denoise": False, "denoise_guides": "none",
                    "sampler": "independent", "max_depth": 16, "sample_dark_lights": True}
-"""The rendering every checkpoint shipped before issue 14 was trained on (RenderConfig defaults
-then; spp and image size are in each train.json's data generator)."""
+"""The rendering of the earlier RenderConfig defaults (16 spp raw, 8-spp IR, dark lights sampled),
+which the DFNet checkpoint's data had; spp and image size are in each train.json's data generator."""
 
 
 def render_settings(config: RenderConfig) -> dict:
@@ -37,7 +37,7 @@ def render_settings(config: RenderConfig) -> dict:
 
 def generator_render_settings(generator: dict) -> dict:
     """The settings a data generator record (a shard manifest's "generator": width, height, spp and,
-    since issue 14, denoise) rendered with; RenderConfig defaults for what a generator does not set.
+    in newer records, denoise) rendered with; RenderConfig defaults for what a generator does not set.
     A record without "denoise" predates denoised training data: it rendered raw views."""
     config = RenderConfig(width=int(generator["width"]), height=int(generator["height"]), spp=int(generator["spp"]),
                           denoise=bool(generator.get("denoise", False)))

@@ -1,6 +1,6 @@
 """Random scenes: which glass objects, where physics puts them, how they look, where the rig is.
 
-One generator drives everything, so a seed fixes the scene (DESIGN §3, "Randomness").
+One generator drives everything, so a seed fixes the scene (docs/design.md §randomness).
 """
 from __future__ import annotations
 

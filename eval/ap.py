@@ -1,4 +1,4 @@
-"""Average precision over records (DESIGN §8): VOC all-point AP, thresholds and curves.
+"""Average precision over records (docs/design.md §ap): VOC all-point AP, thresholds and curves.
 
 Under the default protocol (`all`, `eval.score`) each record pairs one ground truth with at most
 one prediction (the benchmark assigns them by slot), so matching is per record: at a threshold a

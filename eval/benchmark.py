@@ -7,7 +7,7 @@
 
 Per scene: one reset and one render; every estimator estimates on that same observation; for
 every object each estimator's best planned grasp is tried from the same saved physics state.
-Records (DESIGN §8) are committed per scene, so an interrupted run (even `kill -9`) resumes with
+Records (docs/design.md §records) are committed per scene, so an interrupted run (even `kill -9`) resumes with
 nothing lost or duplicated. At the end `eval.score` writes metrics.json, table.md and AP curves,
 and this command adds a grasp-success bar chart, qualitative sheets and timings.json (ms per object,
 and the network / solver split where an estimator reports it). With `--objects N` scenes are taken

@@ -1,4 +1,4 @@
-"""Box IoU between a ground-truth and a predicted pose, two kinds, always labelled (DESIGN §8).
+"""Box IoU between a ground-truth and a predicted pose, two kinds, always labelled (docs/design.md §iou).
 
 - `3D` (`iou_3d`): the NOCS protocol. Both boxes' 8 corners (±extents/2 in the object frame) go
   to the camera frame; each becomes the axis-aligned box of its corners, taken **per axis** (the

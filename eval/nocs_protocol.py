@@ -16,7 +16,7 @@ estimator and category:
 
 Curves as in that code: the rotation curve allows up to 100 cm, the translation curve any angle.
 
-Where this differs from that code, on purpose (DESIGN §8): tied scores are one block, where the
+Where this differs from that code, on purpose (docs/design.md §protocols): tied scores are one block, where the
 code's `argsort` leaves ties in arbitrary order. In matching, the pairs of tied predictions are
 taken best first (highest IoU, smallest error), remaining ties by a key of the records' content;
 in AP, tied predictions enter the curve together (`eval.ap`). So nothing depends on record order.

@@ -1,4 +1,4 @@
-"""The results record format (DESIGN §8): JSON Lines, one record per ground-truth object and
+"""The results record format (docs/design.md §records): JSON Lines, one record per ground-truth object and
 estimator, plus one per spurious prediction (`gt` null). Running writes records, scoring reads
 them; nothing in between.
 

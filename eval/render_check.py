@@ -1,4 +1,4 @@
-"""Does each estimator's checkpoint match the rendering the benchmark runs? (issue 14's Note)
+"""Does each estimator's checkpoint match the rendering the benchmark runs? (docs/benchmark.md §guarantees)
 
     warnings = render_setting_warnings(estimators, run_render_settings(config))
 

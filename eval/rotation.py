@@ -1,4 +1,4 @@
-"""Rotation and translation errors between poses, with the symmetry rules of DESIGN §3/§8.
+"""Rotation and translation errors between poses, with the symmetry rules of docs/design.md §symmetry, §errors.
 
 All functions take batches: rotations (N, 3, 3), translations (N, 3); a single pose (3, 3) / (3,)
 is accepted too and gives a scalar-shaped (0-d) result.

@@ -1,4 +1,4 @@
-"""Success-rate intervals and paired comparisons of grasp outcomes (DESIGN §8).
+"""Success-rate intervals and paired comparisons of grasp outcomes (docs/design.md §statistics).
 
 Paired tests compare two estimators on identical trials (same scene, same object, same saved
 physics state), so they test the difference in success while discounting trial difficulty.

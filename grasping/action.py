@@ -1,4 +1,4 @@
-"""The env action (DESIGN §4): TCP position (3, world), quaternion (4, x y z w), opening width (m).
+"""The env action (docs/design.md §action): TCP position (3, world), quaternion (4, x y z w), opening width (m).
 
 `parse_action` checks an action and turns it into a TCP pose and a width; every problem raises a
 ValueError that names it. `make_action` is the inverse.

@@ -1,6 +1,6 @@
 """Settings of the gripper, the workspace and the grasp execution phases.
 
-Gripper frame = TCP frame (DESIGN §4): z = approach direction, x = the line between the fingertips,
+Gripper frame = TCP frame (docs/design.md §frames): z = approach direction, x = the line between the fingertips,
 origin at the centre between the fingertip pads. The fingers reach `tip_beyond_tcp` past the TCP
 along +z and `finger_length - tip_beyond_tcp` behind it, where the palm begins.
 """

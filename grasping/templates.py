@@ -1,6 +1,6 @@
 """Category grasp templates in the canonical object frame, scaled by the (estimated) box extents.
 
-Canonical frame (DESIGN §3): box centre at the origin, y up along the axis of revolution, a mug's
+Canonical frame (docs/design.md §nocs): box centre at the origin, y up along the axis of revolution, a mug's
 handle along +x. A template is a TCP pose in that frame (z = approach, x = closing line) plus the
 opening to use. Families:
 

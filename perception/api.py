@@ -1,4 +1,4 @@
-"""The estimator interface (DESIGN §5): what an estimator sees and what it returns.
+"""The estimator interface (docs/design.md §estimators): what an estimator sees and what it returns.
 
 Slots: the env's instance masks hold 0 for "no object" and i >= 1 for slot i; the observation's
 `category` array is indexed by slot - 1 (−1 marks an empty slot).

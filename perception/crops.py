@@ -1,4 +1,4 @@
-"""Stereo crops that share rows and scale (so epipolar lines stay crop rows), DESIGN §6.
+"""Stereo crops that share rows and scale (so epipolar lines stay crop rows), docs/design.md §stereopose.
 
 A `CropBox` (u0, v0, size) covers the full-image square [u0, u0 + size) x [v0, v0 + size) in
 OpenCV pixel coordinates (pixel centres at integers). Crop pixel (row i, column j) of an S x S

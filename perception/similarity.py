@@ -4,9 +4,9 @@ The one implementation for every estimator (SPD and SGPA-style baselines, KeyPos
 StereoPose's 3D-3D variant); a fit that fails raises `SimilarityError` saying why.
 
     fit = ransac_similarity(nocs, points, rng)     # points ≈ fit.scale * fit.R @ nocs + fit.t
-    R, t, s = nocs_pose(fit)                       # DESIGN §3: p = s R (q - 0.5) + t
+    R, t, s = nocs_pose(fit)                       # docs/design.md §nocs: p = s R (q - 0.5) + t
 
-RANSAC (REFERENCE "SPD"): 5-point samples, at most 128 hypotheses (all scored at once), inlier
+RANSAC (SPD's, docs/design.md §rivals): 5-point samples, at most 128 hypotheses (all scored at once), inlier
 threshold 0.1 x (NOCS diameter) x (hypothesis scale), give up below 10 % inliers, then Umeyama
 on the best hypothesis' inliers.
 """

@@ -13,7 +13,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class ActiveStereoConfig:
-    """Matcher and camera settings (defaults after SAPIEN's D415 model, REFERENCE.md)."""
+    """Matcher and camera settings (defaults after SAPIEN's D415 model)."""
 
     num_disparities: int | None = None
     """Disparity search range (multiple of 16); None = 128 at 640 px width, scaled with the width."""

@@ -1,6 +1,6 @@
 """Our own ResNet-18 (BasicBlocks, [2, 2, 2, 2]) with a PSP module and a small decoder.
 
-No torchvision and no pretrained weights (DESIGN §9): everything is initialised here. As in
+No torchvision and no pretrained weights (docs/design.md §dependencies): everything is initialised here. As in
 PSPNet (and SPD's PSPNet on ResNet-18), output strides below 32 dilate the last stages instead of
 striding them. `PSPFeatures` maps (B, 3, S, S) crops to (B, C, S/f, S/f) per-pixel features.
 """

@@ -117,7 +117,7 @@ def cpu_config() -> StereoPoseConfig:
 
     128 px crops, ResNet-18 at half width (32) with output stride 16 (layer 4 dilated) + PSP,
     features at stride 4 (32 x 32 rows for the parallax attention), M = N = 256, SPD head widths
-    halved/quartered, and view-canonical mugs with the yaw classifier (`model.yaw_head`, issue 13;
+    halved/quartered, and view-canonical mugs with the yaw classifier (`model.yaw_head`, docs/decisions.md;
     the paper preset keeps the published mug frame). Measured 1.72 s per batch of 16 (forward +
     backward + Adam, data loading included) on 2 threads, 2.42 s on 1 thread.
     """

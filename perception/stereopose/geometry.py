@@ -1,6 +1,6 @@
 """Stereo geometry on batched tensors: crop <-> full-image pixels, fundamental matrix, residuals.
 
-Convention (DESIGN §3): (R, t) map left-camera coordinates to right-camera coordinates,
+Convention (docs/design.md §frames): (R, t) map left-camera coordinates to right-camera coordinates,
 X_r = R X_l + t; our rig has R = I and t = (-baseline, 0, 0).
 """
 from __future__ import annotations

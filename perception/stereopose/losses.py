@@ -5,7 +5,7 @@ them (0.01 / 5.0 / 1.0 / 1e-4 / 0.01 by default) into the total.
 
 Symmetric categories need nothing here: the data generator canonicalises the yaw of bottles and
 cups (rotation about the canonical y axis), so their NOCS targets are consistent between views
-and samples, and plain L1 against the stored maps is the right loss (REFERENCE "SPD"). With
+and samples, and plain L1 against the stored maps is the right loss (docs/design.md §symmetry). With
 `model.yaw_head` the loader canonicalises mugs too, and a yaw cross-entropy (weight `w_yaw`,
 mug samples only) trains the classifier that undoes it (perception.stereopose.yaw).
 """

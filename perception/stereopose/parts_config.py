@@ -1,4 +1,4 @@
-"""Config sections of the network parts StereoPose shares with the SPD baseline (REFERENCE "SPD"):
+"""Config sections of the network parts StereoPose shares with the SPD baseline (docs/design.md §rivals):
 the ResNet-18 + PSP colour backbone, the prior-deformation head and its loss weights. Each model's
 config extends them with its own fields (`perception.stereopose.config`, `perception.baselines.spd.config`).
 """

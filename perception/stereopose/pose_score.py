@@ -1,10 +1,10 @@
-"""Confidence scores of a solved StereoPose pose (issue 13 item 3): which signal ranks good poses first.
+"""Confidence scores of a solved StereoPose pose: which signal ranks good poses first.
 
 The AP of the NOCS protocol ranks predictions by `score`; a score that puts correct poses first
 closes the gap between AP and recall. The signals are measured under the *final* pose (after the
 depth rescale), all in [0, 1]:
 
-- `pnp_inlier_ratio`: PnP RANSAC inliers over left correspondences (the score before issue 13);
+- `pnp_inlier_ratio`: PnP RANSAC inliers over left correspondences;
 - `left_inlier_ratio` / `right_inlier_ratio`: correspondences of the left / right view whose NOCS
   points, posed by (s, R, t), reproject within the PnP tolerance of their pixel (the right camera
   is the left one moved by +baseline along x, so the right view is an independent check of t);

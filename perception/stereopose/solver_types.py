@@ -1,4 +1,4 @@
-"""Inputs, outputs and settings of the StereoPose pose solver (paper §III-A; DESIGN §3, §6).
+"""Inputs, outputs and settings of the StereoPose pose solver (paper §III-A; docs/design.md §frames, §solver).
 
 Pixel coordinates are full-image OpenCV coordinates (pixel centres at integers) of the left and
 right views of a rectified pair (right = left shifted by +baseline along x, so d = u_l - u_r > 0).
@@ -68,11 +68,11 @@ class SolverConfig:
     rescale_trim: float = 0.1
     """Fraction trimmed at each end of the per-point depth offsets (robust mean)."""
     max_rescale: float = 2.0
-    """Largest accepted relative change |k - 1| of t by the rescale. 2.0 (was 0.3) was chosen on
+    """Largest accepted relative change |k - 1| of t by the rescale. 2.0 was chosen on
     validation scenes of train-split instances by `python -m studies.stereopose.validate`
-    (results/stereopose_validation/): with the cpu checkpoint's squeezed mug NOCS, PnP's depth is
-    systematically short (k ~ 1.3), and the stricter check dropped poses that the 3D25 / 3D50
-    columns count as right while 10deg5cm AP stayed the same."""
+    (results/stereopose_validation/, docs/decisions.md): where squeezed NOCS make PnP's depth
+    short, a tight limit refuses poses that the 3D25 / 3D50 columns count as right, while
+    10deg5cm AP does not depend on it."""
     umeyama_iterations: int = 128
     """Most RANSAC iterations of the 3D-3D fit (SPD: 128)."""
     umeyama_sample: int = 5
@@ -100,7 +100,7 @@ class SolverConfig:
     chosen on validation scenes of train instances (`python -m studies.stereopose.validate`,
     results/stereopose_validation): for the yaw-head checkpoint the geometric mean of the left and
     right inlier ratios times the yaw classifier's confidence left the smallest 10deg5cm
-    recall - AP gap (10.7 points against 13.3 for the PnP inlier ratio, the score before).
+    recall - AP gap (10.7 points against 13.3 for the PnP inlier ratio; docs/decisions.md).
     Umeyama mode always scores by its inlier ratio."""
     score_signals: bool = False
     """Measure every pose-score signal (pose_score; ~7 ms per object) even when the score does

@@ -1,5 +1,5 @@
 """View-canonical mugs: NOCS targets turned to the canonical yaw, and the yaw classifier that turns
-the pose back (issue 13).
+the pose back (docs/decisions.md).
 
 A mug's NOCS are ambiguous in yaw wherever its handle cannot be told toward from away: trained on
 its own frame, the network hedges the body's x-z coordinates toward the axis and PnP places the

@@ -1,4 +1,4 @@
-"""Checkpoint directories (DESIGN §10) of every network: model.pt, config.json, train.json.
+"""Checkpoint directories (docs/design.md §checkpoints) of every network: model.pt, config.json, train.json.
 
     save_checkpoint(out, model, config, {"command": ..., "data": ...})
     model, config = load_checkpoint(out, DFNetConfig, lambda c: DFNet(c.model), make_command="python -m ...")

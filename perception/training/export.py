@@ -6,7 +6,7 @@ weights with per-output-channel scales (about 1/4 of fp32).
 rewrites CHECKPOINT_DIR/model.pt in place and records the format in its train.json ("stored").
 
 The paper config has 19.4 M parameters (77.5 MB as fp32), over the 25 MB a committed checkpoint
-may take (DESIGN §10), and fp16 (39 MB) is still over. `pack_int8` stores every floating-point
+may take (docs/design.md §checkpoints), and fp16 (39 MB) is still over. `pack_int8` stores every floating-point
 tensor with >= 2 dims and >= `min_numel` elements (conv and linear weights) as int8
 `round(w / scale)` with a symmetric fp32 scale per output channel (dim 0); the rest (biases,
 batch-norm parameters and statistics, counters) stays as it is. `unpack_state_dict` turns such a

@@ -15,7 +15,7 @@ from scripts.gpu_run.budget import planned_steps
 from scripts.gpu_run.plan import RunPlan
 
 CHECKPOINT_LIMIT_BYTES = 25_000_000
-"""DESIGN §10: a committed checkpoint is at most 25 MB."""
+"""docs/design.md §checkpoints: a committed checkpoint is at most 25 MB."""
 CHECKPOINT_FILES = ("config.json", "train.json", "loss_log.jsonl", "loss_curve.png")
 
 

@@ -1,4 +1,4 @@
-"""Why KeyPose misses where it misses (issue 15): its keypoints against the truth, split into image and depth.
+"""Why KeyPose misses where it misses: its keypoints against the truth, split into image and depth.
 
     python -m studies.baselines.diagnose_keypose --split test --categories bottle mug --objects 60 \
         [--checkpoint assets/checkpoints/keypose] [--seed 0] [--threads 1] \

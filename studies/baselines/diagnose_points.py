@@ -1,4 +1,4 @@
-"""Why the point-cloud rivals (SPD, SGPA) fail where they fail (issue 15): network NOCS against the truth.
+"""Why the point-cloud rivals (SPD, SGPA) fail where they fail: network NOCS against the truth.
 
     python -m studies.baselines.diagnose_points --estimator spd_gtdepth --checkpoint assets/checkpoints/spd \
         --split test --categories mug bottle --objects 60 30 [--seed 0] [--threads 1] \

@@ -9,7 +9,7 @@ for the independent sampler also with each kind of guides (DENOISE_GUIDES: first
 and normal, through-glass albedo). PSNR is taken on the 8-bit sRGB image the env hands out,
 both images exposed with the reference's gain, over the whole image and over the glass pixels
 (left instance mask). Seconds per view: raw = path tracing; denoised = path tracing + guide
-pass + OIDN. "today" is the renderer before issue 14 (independent sampler, dark lights sampled,
+pass + OIDN. "today" is the earlier default rendering (independent sampler, dark lights sampled,
 16 spp, raw). Then the full-size seconds per view of "today" and the denoised candidates,
 interleaved in one run, give the time ratio. Writes JSON and a PNG of PSNR against seconds.
 """

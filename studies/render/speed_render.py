@@ -52,7 +52,7 @@ def rgb_seconds(renderer: StereoRenderer, spec, spp: int) -> float:
 
 
 OLD_DEFAULTS = dict(spp=16, ir_spp=8, denoise=False, sample_dark_lights=True)
-"""The RenderConfig defaults before issue 14 (for `--compare-old`)."""
+"""The earlier RenderConfig defaults, which the DFNet checkpoint's data had (for `--compare-old`)."""
 
 
 def observation_row(renderer: StereoRenderer, spec) -> dict:

@@ -4,7 +4,7 @@ Synthesises about that many records (studies.sample_records, seeded), writes the
 JSON Lines file, and times `python -m eval.score`'s work on it: reading and validating the
 file, then scoring (errors, both IoU kinds with the symmetric max, AP at every column and
 curve threshold). Prints the seconds (wall and CPU, with the 1-minute load average: on a shared
-machine wall time depends on the neighbours) and writes them as JSON. Goal (issue 4): 100 000
+machine wall time depends on the neighbours) and writes them as JSON. Goal: 100 000
 records in ≤ 30 s on 2 cores.
 """
 from __future__ import annotations

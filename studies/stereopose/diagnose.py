@@ -1,4 +1,4 @@
-"""Why StereoPose fails where it fails (issue 13 item 1): network NOCS against the truth, solver ceilings.
+"""Why StereoPose fails where it fails: network NOCS against the truth, solver ceilings.
 
     python -m studies.stereopose.diagnose --checkpoint DIR --split test --categories mug bottle \
         --objects 60 30 [--seed 0] [--out results/stereopose_diagnose/diagnose.json] [--threads 1]

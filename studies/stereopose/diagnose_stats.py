@@ -1,6 +1,6 @@
-"""Pure statistics of the StereoPose diagnosis (issue 13 item 1): how predicted NOCS differ from the truth.
+"""Pure statistics of the StereoPose diagnosis: how predicted NOCS differ from the truth.
 
-All NOCS arrays are (n, 3) in [0, 1]^3 (DESIGN §3). The x-z statistics work about an *axis*:
+All NOCS arrays are (n, 3) in [0, 1]^3 (docs/design.md §nocs). The x-z statistics work about an *axis*:
 the NOCS (x, z) of the object's axis of revolution, (0.5, 0.5) for bottles and cups, offset
 toward -x for a mug (its box centre lies between body and handle; `body_axis_nocs`).
 

@@ -1,4 +1,4 @@
-"""Choose StereoPose's pose score and solver thresholds on validation scenes (issue 13 items 3, 4).
+"""Choose StereoPose's pose score and solver thresholds on validation scenes (docs/decisions.md).
 
     python -m studies.stereopose.validate --split train --categories bottle cup mug --objects 100 \
         --grid max_rescale=0.2,0.3,0.5,1.0 [--grid FIELD=V1,V2 ...] [--seed 130013] \

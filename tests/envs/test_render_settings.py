@@ -38,7 +38,7 @@ def test_every_shipped_checkpoint_records_the_rendering_of_its_training_data(che
     recorded = read_render_settings(checkpoint)
     generator = json.loads((checkpoint / "train.json").read_text())["data"]["generator"]
     assert recorded["spp"] == generator["spp"] and recorded["image_size"] == [generator["width"], generator["height"]]
-    if "denoise" in generator:  # trained after issue 14: written by the training loop, today's defaults
+    if "denoise" in generator:  # trained on denoised data: written by the training loop, today's defaults
         assert recorded == generator_render_settings(generator)
         assert not differences(recorded, render_settings(RenderConfig()))
     else:                       # they predate today's defaults

@@ -45,5 +45,5 @@ def test_stereopose_is_read_from_its_checkpoint_directory():
     estimator = make_estimator("stereopose")
     (settings,) = trained_render_settings(estimator).values()
     assert settings == read_render_settings(estimator.checkpoint)
-    assert settings["spp"] == 4 and settings["denoise"] is True   # retrained on the env's rendering (issue 13)
+    assert settings["spp"] == 4 and settings["denoise"] is True   # retrained on the env's rendering
     assert trained_render_settings(make_estimator("oracle")) == {}

@@ -20,7 +20,7 @@ def test_geodesic_of_known_rotations():
     R = Rotation.random(50, random_state=0).as_matrix()
     S = Rotation.random(50, random_state=1).as_matrix()
     arccos = np.degrees(np.arccos(np.clip((np.trace(R @ np.swapaxes(S, 1, 2), axis1=1, axis2=2) - 1) / 2, -1, 1)))
-    np.testing.assert_allclose(geodesic_deg(R, S), arccos, atol=1e-6)  # the DESIGN formula
+    np.testing.assert_allclose(geodesic_deg(R, S), arccos, atol=1e-6)  # the formula of docs/design.md §errors
 
 
 def test_y_axis_angle_ignores_rotation_about_y():

@@ -1,4 +1,4 @@
-"""Keypoint geometry between camera space and a pair of stereo crops (rectified rig, DESIGN §3).
+"""Keypoint geometry between camera space and a pair of stereo crops (rectified rig, docs/design.md §frames).
 
 A keypoint is (x, y) in left-crop pixels plus a crop disparity d = x_left - x_right. With boxes
 (u0, v0, size) of side S (both share v0 and size), the full-image values are

@@ -17,7 +17,7 @@ from perception.training.config import preset
 
 @dataclass
 class SGPAModelConfig(SPDModelConfig):
-    """SPD's network shape plus the structure-guided prior adaptor (REFERENCE "SGPA")."""
+    """SPD's network shape plus the structure-guided prior adaptor (docs/design.md §rivals)."""
 
     attention_dim: int = 64
     """E: width of the adaptor's attention queries, keys and values (SGPA 64)."""

@@ -1,4 +1,4 @@
-"""SGPA's loss (REFERENCE "SGPA"): SPD's terms and weights (correspondence smooth-L1 1.0, chamfer
+"""SGPA's loss (docs/design.md §rivals): SPD's terms and weights (correspondence smooth-L1 1.0, chamfer
 5.0, entropy 1e-4, deformation 0.01) plus the low-rank term 1.0: the chamfer distance between the
 structure points and the observed points, in metres (the network sees points in units of
 `model.point_unit`, so the squared distances are rescaled by point_unit^2).

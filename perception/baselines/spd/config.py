@@ -1,6 +1,6 @@
 """SPD-style RGB-D estimator configuration: dataclasses with a docstring per field, presets.
 
-    cfg = get_spd_config("cpu")       # or "paper" (REFERENCE "SPD": n = N = 1024, 64/1024/512-256)
+    cfg = get_spd_config("cpu")       # or "paper" (docs/design.md §rivals: n = N = 1024, 64/1024/512-256)
 """
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, 
 
 @dataclass
 class SPDModelConfig(PSPBackboneConfig, PriorHeadConfig):
-    """Network shape (REFERENCE "SPD")."""
+    """Network shape (docs/design.md §rivals)."""
 
     crop_size: int = 128
     """Side S of the RGB crop fed to the backbone (SPD: 192; our crop shards store 128)."""
@@ -24,7 +24,7 @@ class SPDModelConfig(PSPBackboneConfig, PriorHeadConfig):
 
 @dataclass
 class SPDLossConfig(PriorLossConfig):
-    """Loss weights (REFERENCE "SPD")."""
+    """Loss weights (docs/design.md §rivals)."""
 
     w_corr: float = 1.0
     """Correspondence smooth-L1 between predicted and true NOCS of the points."""

@@ -1,4 +1,4 @@
-"""SPD's losses (REFERENCE "SPD"): correspondence smooth-L1 (threshold 0.1) 1.0, assignment entropy
+"""SPD's losses (docs/design.md §rivals): correspondence smooth-L1 (threshold 0.1) 1.0, assignment entropy
 1e-4, chamfer on squared distances 5.0, mean deformation norm 0.01 — StereoPose's loss functions
 with SPD's weights. Symmetric categories need no special case: the crop shards canonicalise
 the yaw of bottles and cups, so their NOCS targets are consistent.
