@@ -7,6 +7,7 @@ import time
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ClosedEnvironmentError
 
 from assets import CATEGORIES
 from envs.camera import Intrinsics
@@ -23,6 +24,17 @@ from grasping.execution import GraspExecutor, GraspResult
 
 MOVED = 1e-3
 """An object whose position changed more than this (m) during a failed grasp forces a re-render."""
+
+
+def check_reset_options(options) -> None:
+    """ValueError unless `options` is None or an empty dict (the env takes no reset options)."""
+    if options is None:
+        return
+    if not isinstance(options, dict):
+        raise ValueError(f"reset options must be a dict or None, got {type(options).__name__} {options!r:.40}")
+    if options:
+        raise ValueError(f"unknown reset option(s) {', '.join(map(repr, sorted(map(str, options))))}: "
+                         "TransparentGraspEnv.reset takes no options")
 
 
 class TransparentGraspEnv(gym.Env):
@@ -56,6 +68,10 @@ class TransparentGraspEnv(gym.Env):
     1.0 when the attempt ends with an object held above the table, touching both fingers, after
     a lift of 15 cm and a shake; else 0.0.
 
+    ## Reset options
+    `reset(seed=None, options=None)`: the env takes no reset options. `options` may be None or an
+    empty dict; any key is a ValueError naming it, and so is a value that is not a dict.
+
     ## Starting State
     Random objects, settled; random glass (IOR 1.45–1.55, slight tint), textures, lights and camera
     (0.45–0.75 m away, 30–65° elevation, looking at the objects). All drawn from the generator
@@ -88,6 +104,10 @@ class TransparentGraspEnv(gym.Env):
     ## Trial mode
     `env.unwrapped.trial(action)` attempts a grasp from the current physics state and restores it
     afterwards, without re-rendering, so several estimators can be judged on one observation.
+
+    ## Closing
+    `close()` frees the physics client (calling it again does nothing); `reset()`, `step()` and
+    `trial()` on a closed env raise `gymnasium.error.ClosedEnvironmentError`.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
@@ -137,11 +157,14 @@ class TransparentGraspEnv(gym.Env):
         self._obs: dict | None = None
         self._info: dict = {}
         self._renders = 0
+        self._closed = False
         self.timings: dict[str, float] = {}
         """Wall seconds of the last reset/step's stages (rendering, physics, grasp)."""
 
     # -- episode --------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self._check_open("reset")
+        check_reset_options(options)
         super().reset(seed=seed)
         start = time.perf_counter()
         rng = self.np_random
@@ -157,6 +180,7 @@ class TransparentGraspEnv(gym.Env):
         return obs, info
 
     def step(self, action):
+        self._check_open("step")
         if self._spec is None:
             raise RuntimeError("call reset() before step()")
         before = {i: self.world.object_pose(i)[:3, 3].copy() for i in self.world.active_indices()}
@@ -179,6 +203,7 @@ class TransparentGraspEnv(gym.Env):
 
     def trial(self, action) -> dict:
         """Attempt a grasp from the current state, restore the state; no re-render. The grasp info."""
+        self._check_open("trial")
         if self._spec is None:
             raise RuntimeError("call reset() before trial()")
         return self._grasp_info(self.executor.trial(action))
@@ -190,8 +215,13 @@ class TransparentGraspEnv(gym.Env):
 
     def close(self):
         self.world.close()
+        self._closed = True
 
     # -- internals ------------------------------------------------------------------------
+    def _check_open(self, call: str) -> None:
+        if self._closed:
+            raise ClosedEnvironmentError(f"{call}() called on a closed {type(self).__name__}; make a new env")
+
     def _grasp_info(self, result: GraspResult) -> dict:
         """The attempt as a dict (wall time goes to `self.timings`, keeping infos deterministic)."""
         info = result.as_dict()

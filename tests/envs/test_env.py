@@ -68,6 +68,22 @@ def test_bad_actions_raise_value_errors():
     env.close()
 
 
+
+def test_a_closed_env_refuses_reset_and_step_and_reset_refuses_unknown_options():
+    from gymnasium.error import ClosedEnvironmentError
+
+    env = make(depth_sensor="heuristic")
+    env.reset(seed=0, options={})  # an empty dict is no option at all
+    for options, message in ((5, "must be a dict or None, got int"), ({"num_objects": 2}, "'num_objects'")):
+        with pytest.raises(ValueError, match=message):
+            env.reset(seed=0, options=options)
+    action = np.array([0.0, 0.0, 0.1, 0, 0, 0, 1, 0.05], np.float32)
+    env.close()
+    env.close()  # twice is harmless
+    for call in (lambda: env.reset(seed=0), lambda: env.step(action), lambda: env.unwrapped.trial(action)):
+        with pytest.raises(ClosedEnvironmentError, match="closed TransparentGraspEnv"):
+            call()
+
 def _oracle_action(obs, info):
     o = Observation.from_dict(obs)
     estimates = make_estimator("oracle").estimate(o, info["objects"])
