@@ -1,11 +1,14 @@
-"""The paper's rivals as real estimators (issue 8), trained on the same simulated data.
+"""The paper's rivals as real estimators, trained on the same simulated data, one package each.
 
-Depth completion in the manner of TransCG's DFNet (`depth_data`, `dfnet`, `train_dfnet`,
-`studies.depth_table` for Table II), an SPD-style RGB-D category-level estimator on completed / raw / ground-truth
-depth (`spd_model`, `train_spd`, `spd_estimator` (with `perception.similarity`): `spd_completed`, `spd_raw`,
-`spd_gtdepth`), and a KeyPose-style stereo keypoint estimator (`keypoints`, `keypose_model`,
-`train_keypose`, `keypose_estimator`: `keypose`). Checkpoints live in `assets/checkpoints/<name>/`
-(`dfnet`, `spd`, `keypose`); making them (CPU presets; `--threads 1` is fastest on a busy machine):
+- `dfnet`: depth completion in the manner of TransCG's DFNet (the `_completed` estimators' first step);
+- `spd`: an SPD-style RGB-D category-level estimator on completed / raw / ground-truth depth
+  (`spd_completed`, `spd_raw`, `spd_gtdepth`, with `perception.similarity`);
+- `sgpa`: the SGPA-style variant with its adapted prior (`sgpa_completed`, `sgpa_raw`, `sgpa_gtdepth`);
+- `keypose`: a KeyPose-style stereo keypoint estimator (`keypose`);
+- `crop_points`, `crop_shards`, `shard_stream`: the crop samples they share with StereoPose.
+
+Checkpoints live in `assets/checkpoints/<name>/`; docs/training.md gives the commands that made
+them, e.g. (CPU presets; `--threads 1` is fastest on a busy machine):
 
     python -m perception.baselines.dfnet.datagen --split train --scenes 1200 --out data/depth_train --workers 2
     python -m perception.baselines.dfnet.datagen --split test --scenes 200 --out data/depth_test --workers 2 --seed 1

@@ -11,19 +11,9 @@ import pytest
 from eval.bench.config import BenchmarkConfig
 from eval.benchmark import main, run
 from eval.records import read_records
+from tests.eval.conftest import CLI_SMALL, SMALL, records_content
 
 ROOT = Path(__file__).resolve().parents[2]
-SMALL = dict(split="test", scenes=3, num_objects=(1, 2), image_size=(96, 72), spp=2, depth_sensor="heuristic",
-             min_visible_pixels=20, qualitative=1)
-CLI_SMALL = ["--scenes", "3", "--num-objects", "1", "2", "--image-size", "96", "72", "--spp", "2", "--sensor", "heuristic",
-             "--min-pixels", "20", "--qualitative", "1"]
-
-
-def _content(records):
-    """Records without wall-clock fields (latencies differ run to run)."""
-    return [{k: v for k, v in r.items() if k not in ("latency_s", "scene_latency_s")} for r in records]
-
-
 def test_failing_estimators_become_recorded_misses(tmp_path):
     config = BenchmarkConfig(estimators=("oracle", "tests.eval.failing_estimators:RaisingEstimator",
                                          "tests.eval.failing_estimators:NaNEstimator"), **SMALL)
@@ -47,7 +37,7 @@ def test_workers_one_and_two_write_identical_records(tmp_path):
     config = BenchmarkConfig(estimators=("oracle", "keypose"), **{**SMALL, "image_size": (160, 120)})
     one = read_records(run(config, tmp_path / "one", workers=1, progress=False))
     two = read_records(run(config, tmp_path / "two", workers=2, progress=False))
-    assert _content(one) == _content(two) and len(one) > 0
+    assert records_content(one) == records_content(two) and len(one) > 0
     assert any(r["pred"] is not None for r in one if r["estimator"] == "keypose")
 
 
@@ -71,7 +61,7 @@ def test_a_killed_run_resumes_without_loss_or_duplication(tmp_path):
     assert sorted({r["scene"] for r in resumed}) == [f"test-0000{i}" for i in range(4)]
     fresh = read_records(run(BenchmarkConfig(estimators=("oracle",), grasp=False, **{**SMALL, "scenes": 4}),
                              tmp_path / "fresh", progress=False))
-    assert _content(resumed) == _content(fresh)
+    assert records_content(resumed) == records_content(fresh)
     assert json.loads((out / "metrics.json").read_text())["splits"]["all"]["oracle"]["n_gt"] == len(fresh)
 
 
@@ -100,4 +90,4 @@ def test_ray_backend_matches_local(tmp_path):
     local = read_records(run(config, tmp_path / "local", progress=False))
     remote = read_records(run(config, tmp_path / "ray", workers=2, use_ray=True, progress=False))
     ray.shutdown()
-    assert _content(local) == _content(remote)
+    assert records_content(local) == records_content(remote)

@@ -7,7 +7,7 @@ import pytest
 from eval.bench.config import BenchmarkConfig
 from eval.benchmark import main, run
 from eval.records import read_records
-from tests.eval.test_benchmark import CLI_SMALL, SMALL, _content
+from tests.eval.conftest import CLI_SMALL, SMALL, records_content
 
 HOSTILE = "tests.eval.failing_estimators:"
 
@@ -33,8 +33,20 @@ def test_bad_return_values_mutators_and_hangs_become_misses(tmp_path):
     alone = BenchmarkConfig(estimators=(HOSTILE + "DepthProbe",), grasp=False, **{**SMALL, "scenes": 2})
     clean = read_records(run(alone, tmp_path / "alone", progress=False))
     assert by["depth_probe"] and all(r["pred"] is not None for r in clean)
-    assert _content(by["depth_probe"]) == _content(clean)  # the mutator before it changed nothing it saw
+    assert records_content(by["depth_probe"]) == records_content(clean)  # the mutator before it changed nothing it saw
 
+
+
+def test_a_timeout_caught_by_the_estimator_is_still_a_timeout(tmp_path):
+    """An estimator that swallows the time limit's interruption and returns valid estimates late
+    gets a timeout miss for every object, not its estimates."""
+    config = BenchmarkConfig(estimators=("oracle", HOSTILE + "Swallower"), grasp=False, estimate_timeout_s=0.5,
+                             **{**SMALL, "scenes": 1})
+    by = _by_estimator(read_records(run(config, tmp_path / "swallow", progress=False)))
+    assert by["swallower"] and len(by["swallower"]) == len(by["oracle"])
+    assert all(r["pred"] is None and r["error"] == "timed out after 0.5 s" for r in by["swallower"])
+    assert all(r["scene_latency_s"] >= 1.5 for r in by["swallower"])
+    assert all(r["pred"] is not None for r in by["oracle"])
 
 def _cli(out, *extra):
     return main([*CLI_SMALL, "--estimators", "oracle", "--out", str(out), *extra])

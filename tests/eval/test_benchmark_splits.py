@@ -10,7 +10,7 @@ from eval.bench.config import BenchmarkConfig
 from eval.benchmark import main, run
 from eval.records import read_records
 from perception.stereopose import StereoPoseNet, save_checkpoint
-from tests.eval.test_benchmark import SMALL, _content
+from tests.eval.conftest import SMALL, records_content
 from tests.perception.stereopose.conftest import tiny_config
 
 
@@ -45,7 +45,7 @@ def test_the_object_count_stops_at_the_same_scene_with_any_number_of_workers(tmp
     config = BenchmarkConfig(estimators=("oracle",), grasp=False, objects=4, **{**SMALL, "scenes": 50})
     one = read_records(run(config, tmp_path / "one", workers=1, progress=False))
     two = read_records(run(config, tmp_path / "two", workers=2, progress=False))
-    assert _content(one) == _content(two)
+    assert records_content(one) == records_content(two)
     scenes = sorted({r["scene"] for r in one})
     per_scene = [len({r["object"] for r in one if r["scene"] == s}) for s in scenes]
     assert sum(per_scene) >= 4 and sum(per_scene[:-1]) < 4  # the last scene is the one that reached 4

@@ -8,6 +8,7 @@ import pytest
 from perception.training.config import apply_overrides
 from perception.baselines.dfnet.config import get_dfnet_config
 from perception.baselines.keypose.config import get_keypose_config
+from perception.baselines.sgpa.config import get_sgpa_config
 from perception.baselines.spd.config import get_spd_config
 
 CROP_DATA = dict(split="train", seed=5, crop_size=32, width=160, height=120, fx=150.0, spp=2, num_objects=(2, 3),
@@ -20,6 +21,8 @@ TINY_DFNET = ["model.channels=[8,16,16]", "model.growth=4", "model.layers=2", "t
 TINY_SPD = ["model.crop_size=32", "model.backbone_width=8", "model.backbone_stride=16", "model.psp_channels=32",
             "model.decoder_channels=[16,16]", "model.n_points=64", "model.n_prior_points=64", "model.local_dim=16",
             "model.global_dim=32", "model.head_hidden=[32,32]", "data.min_points=8", "train.batch_size=4"]
+TINY_SGPA = [*TINY_SPD, "model.attention_dim=16", "model.attention_heads=4", "model.adaptor_hidden=16",
+             "model.structure_points=8"]
 TINY_KEYPOSE = ["model.crop_size=32", "model.width=8", "model.dilations=[1,2]", "model.head_channels=8",
                 "train.batch_size=4"]
 
@@ -30,6 +33,10 @@ def tiny_dfnet_config():
 
 def tiny_spd_config():
     return apply_overrides(get_spd_config("cpu"), TINY_SPD)
+
+
+def tiny_sgpa_config(structure_points: int = 8):
+    return apply_overrides(get_sgpa_config("cpu"), [*TINY_SGPA, f"model.structure_points={structure_points}"])
 
 
 def tiny_keypose_config():

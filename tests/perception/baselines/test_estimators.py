@@ -66,9 +66,9 @@ def test_completion_returns_full_resolution_depth_in_range(env_step, tiny_checkp
 
 
 def test_missing_checkpoints_say_how_to_make_them(tmp_path):
-    with pytest.raises(CheckpointError, match="train_spd"):
+    with pytest.raises(CheckpointError, match="spd.train"):
         make_estimator("spd_raw", checkpoint=tmp_path / "none", device="cpu")
-    with pytest.raises(CheckpointError, match="train_keypose"):
+    with pytest.raises(CheckpointError, match="keypose.train"):
         make_estimator("keypose", checkpoint=tmp_path / "none", device="cpu")
-    with pytest.raises(CheckpointError, match="train_dfnet"):
+    with pytest.raises(CheckpointError, match="dfnet.train"):
         DepthCompleter(tmp_path / "none", "cpu")

@@ -22,16 +22,10 @@ from perception.baselines.spd.loss import SPDLoss
 from perception.stereopose.losses import chamfer_squared
 from perception.training.checkpoint import CHECKPOINT_ROOT, load_checkpoint, load_state_dict, save_checkpoint
 from perception.training.config import apply_overrides
-from tests.perception.baselines.conftest import TINY_SPD, tiny_dfnet_config
+from tests.perception.baselines.conftest import TINY_SGPA, tiny_dfnet_config, tiny_sgpa_config
 from tests.perception.baselines.synthetic_spheres import sphere_observation, write_sphere_shards
 
-TINY_SGPA = [*TINY_SPD, "model.attention_dim=16", "model.attention_heads=4", "model.adaptor_hidden=16",
-             "model.structure_points=8"]
 NAMES = ("sgpa_completed", "sgpa_raw", "sgpa_gtdepth")
-
-
-def tiny_sgpa_config(structure_points: int = 8) -> SGPAConfig:
-    return apply_overrides(get_sgpa_config("cpu"), [*TINY_SGPA, f"model.structure_points={structure_points}"])
 
 
 @pytest.fixture(scope="module")
@@ -148,7 +142,7 @@ def test_presets_are_spds_plus_sgpas_adaptor_and_every_field_has_a_docstring():
 
 
 def test_the_shipped_spd_checkpoint_is_not_taken_for_an_sgpa_one():
-    with pytest.raises(CheckpointError, match="does not match.*missing.*train_sgpa"):
+    with pytest.raises(CheckpointError, match="does not match.*missing.*sgpa.train"):
         load_checkpoint(CHECKPOINT_ROOT / "spd", SGPAConfig, lambda c: SGPANet(c.model), MAKE_SGPA)
 
 

@@ -10,7 +10,7 @@ from perception.stereopose.pose_score import (SCORES, axis_agreement, pose_score
                                               view_inlier_ratio)
 from perception.stereopose.solver import solve
 from perception.stereopose.solver_types import PoseSolution, SolverConfig
-from tests.perception.stereopose.test_solver import dense_input, scene  # noqa: F401  (module fixture)
+from tests.conftest import dense_input
 
 K = np.array([[600.0, 0, 320], [0, 600.0, 240], [0, 0, 1]])
 BASELINE = 0.12

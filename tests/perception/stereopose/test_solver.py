@@ -13,48 +13,15 @@ import pytest
 from assets import SYMMETRIC, model_points_nocs
 from envs.camera import Intrinsics
 from envs.gt_maps import truth_at_pixels, view_truth
-from envs.mitsuba_scene import RenderConfig
-from envs.renderer import StereoRenderer
 from eval.rotation import rotation_error_deg
 from perception.crops import stereo_boxes
 from perception.stereopose.solver import PoseSolver, pnp_correspondences, solve, triangulate_matches
 from perception.stereopose.solver_geometry import depth_rescale_factor
 from perception.stereopose.solver_pnp import solve_pnp_ransac
 from perception.stereopose.solver_types import PoseSolution, SolverConfig, StereoCorrespondences
-from tests.envs.render_fixtures import small_rig, three_object_scene
+from tests.conftest import SOLVER_H, SOLVER_W, dense_input, true_pose
 
-W, H = 320, 240
-
-
-@pytest.fixture(scope="module")
-def scene():
-    """(renderer, spec, left ViewTruth, right ViewTruth) of the three-object scene."""
-    renderer = StereoRenderer(RenderConfig(width=W, height=H, spp=1, max_objects=4), sensor="none")
-    spec = three_object_scene(small_rig(W, H), seed=0)
-    renderer.scene.load(spec)
-    rig = spec.rig
-    left = view_truth(renderer.caster, spec.objects, rig.intrinsics, rig.T_world_left)
-    right = view_truth(renderer.caster, spec.objects, rig.intrinsics, rig.T_world_right)
-    return renderer, spec, left, right
-
-
-def true_pose(spec, k: int) -> tuple[np.ndarray, np.ndarray]:
-    T = np.linalg.inv(spec.rig.T_world_left) @ spec.objects[k].T_world_object
-    return T[:3, :3], T[:3, 3]
-
-
-def dense_input(scene, k: int, with_back: bool = True) -> StereoCorrespondences:
-    """Every mask pixel of object k in both views with its exact front (and back) NOCS."""
-    _, spec, left, right = scene
-    arrays = {}
-    for name, view in (("left", left), ("right", right)):
-        v, u = np.nonzero(view.instance_mask == k + 1)
-        arrays[name] = (np.stack([u, v], 1).astype(float), view.front_nocs[v, u], view.back_nocs[v, u])
-    asset = spec.objects[k].asset
-    return StereoCorrespondences(arrays["left"][0], arrays["right"][0], arrays["left"][1], arrays["right"][1],
-                                 spec.rig.intrinsics.K, spec.rig.baseline, asset.category,
-                                 arrays["left"][2] if with_back else None, arrays["right"][2] if with_back else None,
-                                 shape=model_points_nocs(asset))
+W, H = SOLVER_W, SOLVER_H
 
 
 def assert_recovers(result, spec, k: int, deg: float = 1.0, mm: float = 5.0, scale: float = 0.02) -> None:

@@ -15,14 +15,13 @@ from studies.stereopose.diagnose_stats import rotate_xz
 from perception import Observation, make_estimator
 from perception.stereopose.crop_samples import canonical_yaw, rotate_nocs
 from physics.transforms import rot_y
-from tests.perception.baselines.conftest import tiny_spd_config
+from tests.perception.baselines.conftest import tiny_sgpa_config, tiny_spd_config
 
 def tiny_estimator(name: str, directory):
     """`name` (spd_gtdepth or sgpa_gtdepth) on a tiny random-weight checkpoint saved under `directory`."""
     from perception.baselines.sgpa.model import SGPANet
     from perception.baselines.spd.model import SPDNet
     from perception.training.checkpoint import save_checkpoint
-    from tests.perception.baselines.test_sgpa import tiny_sgpa_config
 
     torch.manual_seed(0)
     config, net = (tiny_spd_config(), SPDNet) if name == "spd_gtdepth" else (tiny_sgpa_config(), SGPANet)

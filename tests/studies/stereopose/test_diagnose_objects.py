@@ -11,7 +11,7 @@ from assets import model_points_nocs
 from studies.stereopose.diagnose_objects import axis_scaled, diagnose_object, object_axis
 from studies.stereopose.diagnose_stats import rotate_xz
 from perception.stereopose.solver_types import SolverConfig, StereoCorrespondences
-from tests.perception.stereopose.test_solver import scene, true_pose  # noqa: F401  (module fixture)
+from tests.conftest import true_pose
 
 MUG = 2
 
