@@ -4,14 +4,14 @@ Prints, per category split (the paper's Table I: bottle, bottle+cup, mug) and ov
 per estimator; with `--out` writes `metrics.json`, `table.md`, `curves.json` and NOCS-style AP
 curves (`curves_<estimator>.png`, `curves_mean.png`; not with `--no-plots`).
 
-Protocols (DESIGN §8), always labelled in the outputs: `all` (the default: every ground truth
+Protocols (docs/design.md §protocols), always labelled in the outputs: `all` (the default: every ground truth
 and every prediction counts, each record's prediction is judged against its own ground truth;
 `eval.ap`) and `nocs` (the NOCS evaluation code's rule: greedy matching to any same-category
 object of the scene, pose AP only over pairs matched at 3D IoU > 0.1; `eval.nocs_protocol`),
 so that figures can be set beside published NOCS / SPD / SGPA / StereoPose tables. Only the AP
 columns and curves depend on the protocol.
 
-metrics.json (DESIGN §8) is
+metrics.json (docs/design.md §metrics) is
 
     {"protocol": "all" or "nocs",
      "splits":   {SPLIT: {ESTIMATOR: {COLUMN: value}}},
