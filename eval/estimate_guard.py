@@ -20,6 +20,10 @@ class EstimateTimeout(Exception):
     """An estimate call ran past its time limit."""
 
 
+REARM_S = 0.5
+"""After the time limit, the interval at which a call that caught the timeout is interrupted again."""
+
+
 @dataclass
 class Outcome:
     """What one estimate call gave: valid estimates and error texts by slot, and its wall time."""
@@ -34,20 +38,26 @@ class Outcome:
 def call_with_timeout(fn, timeout_s: float | None):
     """`fn()`, or EstimateTimeout after `timeout_s` seconds (None: no limit).
 
-    In the main thread a POSIX interval timer interrupts the call (Python code, sleeps); elsewhere
-    (e.g. a Ray actor's thread) the call runs in a daemon thread that is abandoned on timeout.
+    In the main thread a POSIX interval timer interrupts the call (Python code, sleeps) and, should
+    the call catch that, again every `REARM_S` seconds until it ends; elsewhere (e.g. a Ray actor's
+    thread) the call runs in a daemon thread that is abandoned on timeout. A call that swallows
+    every interruption still ends as a timeout in `run_estimator`, which checks the elapsed time.
     """
     if timeout_s is None:
         return fn()
     if threading.current_thread() is threading.main_thread() and hasattr(signal, "setitimer"):
+        armed = [True]
+
         def _expire(signum, frame):
-            raise EstimateTimeout(f"timed out after {timeout_s:g} s")
+            if armed[0]:  # not once the call has returned
+                raise EstimateTimeout(f"timed out after {timeout_s:g} s")
 
         previous = signal.signal(signal.SIGALRM, _expire)
-        signal.setitimer(signal.ITIMER_REAL, timeout_s)
+        signal.setitimer(signal.ITIMER_REAL, timeout_s, REARM_S)
         try:
             return fn()
         finally:
+            armed[0] = False
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, previous)
     box: dict = {}
@@ -85,8 +95,9 @@ def _has_slot(e) -> bool:
 def run_estimator(estimator, obs: Observation, info: dict, timeout_s: float | None) -> Outcome:
     """Call `estimator` on a private copy of `obs` (and of `info` for ground-truth estimators).
 
-    Raising, timing out or returning something that is not a list of valid PoseEstimates
-    becomes per-slot error texts; the best-scored valid estimate of each slot is kept.
+    Raising, timing out (a call that returns after `timeout_s`, whatever it returns) or returning
+    something that is not a list of valid PoseEstimates becomes per-slot error texts; the
+    best-scored valid estimate of each slot is kept.
     """
     slots = [o["slot"] for o in info["objects"]]
     private = obs.copy()
@@ -99,7 +110,11 @@ def run_estimator(estimator, obs: Observation, info: dict, timeout_s: float | No
     except Exception as err:  # an estimator's failure is a recorded miss, never a crash of the run
         message = str(err) if isinstance(err, EstimateTimeout) else f"{type(err).__name__}: {err}"
         return Outcome({}, {s: message for s in slots}, time.perf_counter() - start, message)
-    outcome = Outcome(latency_s=time.perf_counter() - start)
+    latency = time.perf_counter() - start
+    if timeout_s is not None and latency > timeout_s:  # it caught the interruption: its output does not count
+        message = f"timed out after {timeout_s:g} s"
+        return Outcome({}, {s: message for s in slots}, latency, message)
+    outcome = Outcome(latency_s=latency)
     strays = sorted({type(e).__name__ if not isinstance(e, PoseEstimate) else f"PoseEstimate with slot {e.slot!r}"
                      for e in estimates if not _has_slot(e)})
     for e in estimates:

@@ -84,3 +84,48 @@ class DepthProbe:
             ray = np.linalg.inv(obs.K) @ np.array([u.mean(), v.mean(), 1.0])
             out.append(PoseEstimate(slot, category, np.eye(3), ray / ray[2] * depth, np.ones(3) * 0.05))
         return out
+
+
+def _upright_boxes(obs) -> list[PoseEstimate]:
+    return [PoseEstimate(slot, category, np.eye(3), np.array([0.0, 0.0, 0.5]), np.ones(3) * 0.05)
+            for slot, category in obs.slots()]
+
+
+class Swallower(PoseEstimator):
+    """Catches every exception (the time limit's too) and returns valid estimates after 1.5 s."""
+
+    name = "swallower"
+
+    def estimate(self, obs):
+        import time
+
+        deadline = time.perf_counter() + 1.5
+        while time.perf_counter() < deadline:
+            try:
+                time.sleep(0.05)
+            except Exception:
+                pass
+        return _upright_boxes(obs)
+
+
+class Aborter(PoseEstimator):
+    """Kills its own process (SIGABRT) on every call."""
+
+    name = "aborter"
+
+    def estimate(self, obs):
+        import os
+
+        os.abort()
+
+
+class Segfaulter(PoseEstimator):
+    """Dereferences a null pointer (SIGSEGV) on every call."""
+
+    name = "segfaulter"
+
+    def estimate(self, obs):
+        import ctypes
+
+        ctypes.string_at(0)
+
