@@ -11,4 +11,5 @@ library (envs, perception, grasping, eval) and are never imported by it.
 - `studies.speed`: network, solver, scoring and grasping speed
 - `studies.depth_table`: the depth-completion table (raw vs completed depth error)
 - `studies.sample_records`: synthetic records for trying the scorer
+- `studies.catalogue`: the procedural instances' size ranges, mass and generation time
 """

@@ -1,6 +1,6 @@
 """The catalogue of procedural instances: names, extents, NOCS scale, mass, generation time.
 
-`python -m assets.catalogue [--out catalogue.json]` prints per-category counts and size ranges.
+`python -m studies.catalogue [--out catalogue.json]` prints per-category counts and size ranges.
 """
 from __future__ import annotations
 
