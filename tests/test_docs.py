@@ -6,7 +6,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CITATION = re.compile(r"docs/([a-z_]+\.md)((?:,? *(?:and )?§[\w-]+)*)")
-FORBIDDEN = re.compile(r'DESIGN §|REFERENCE "|REFERENCE\.md|[Ii]ssues? [0-9]+')
+FORBIDDEN = re.compile("|".join(("DESIGN" + " §", "REFERENCE" + ' "', r"REFERENCE\.md", r"[Ii]ssues? [0-9]+")))
+"""Citations of the design brief or the reference notes (outside the repository), or of issue numbers."""
 
 
 def _tracked(*patterns: str) -> list[Path]:
