@@ -45,3 +45,14 @@ def test_nothing_cites_documents_outside_the_repository_or_issue_numbers():
             if path.name != "test_docs.py"
             for number, line in enumerate(path.read_text().splitlines(), 1) if FORBIDDEN.search(line)]
     assert not hits, "\n".join(hits)
+
+
+def test_every_command_the_docs_show_is_a_module_of_the_tree():
+    docs = [ROOT / "README.md", *(ROOT / "docs").glob("*.md"), *(ROOT / "results").glob("**/README.md"),
+            ROOT / "results" / "README.md"]
+    missing = sorted({f"{doc.relative_to(ROOT)}: python -m {module}"
+                      for doc in docs if doc.is_file()
+                      for module in re.findall(r"python -m ([A-Za-z_][\w.]*)", doc.read_text())
+                      if not (ROOT / (module.replace(".", "/") + ".py")).is_file()
+                      and not (ROOT / module.replace(".", "/") / "__main__.py").is_file()})
+    assert not missing, "\n".join(missing)
