@@ -27,7 +27,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from common.atomic import atomic_write_text
-from eval.bench.config import DEFAULT_ESTIMATORS, BenchmarkConfig, scene_id
+from eval.bench.config import DEFAULT_ESTIMATORS, BenchmarkConfig, scene_count, scene_id
 from eval.bench.scene import make_estimators
 from eval.bench.store import RecordStore
 from eval.bench.workers import run_local, run_ray
@@ -39,6 +39,8 @@ from eval.tables import report
 from eval.timings import timing_summary, timing_table
 from perception import CheckpointError, list_estimators
 
+DATASET_FRAMES = 1_000_000
+"""--dataset without --scenes takes every frame (at most this many)."""
 HEADLINE = ("3D25", "3D50", "10deg5cm", "10deg10cm", "recall_10deg5cm", "rot_err_deg", "trans_err_cm", "n_gt",
             "n_pred")
 """Columns of the per-split summary (the paper's Table I, then mean errors and counts)."""
@@ -79,17 +81,18 @@ def run(config: BenchmarkConfig, out: Path, workers: int = 1, ray_address: str |
     target = config.objects
     counted = store.evaluated_objects() if target else 0
     pending = [] if target and counted >= target else \
-        [i for i in range(config.scenes) if scene_id(config, i) not in store.done]
+        [i for i in range(scene_count(config)) if scene_id(config, i) not in store.done]
     results = run_ray(config, pending, ray_address, workers) if use_ray else run_local(config, pending, workers)
     sheets = out / "qualitative"
-    bar = tqdm(total=target or config.scenes, initial=min(counted, target) if target else config.scenes - len(pending),
+    total = scene_count(config)
+    bar = tqdm(total=target or total, initial=min(counted, target) if target else total - len(pending),
                desc=f"benchmark {out.name}", unit="object" if target else "scene", disable=not progress)
     try:
         for result in results:
             store.add(result.scene, result.records)
             if result.qualitative is not None:
                 sheets.mkdir(exist_ok=True)
-                qualitative_sheet(result.qualitative, sheets / f"{result.scene}.png")
+                qualitative_sheet(result.qualitative, sheets / f"{result.scene.replace('/', '_')}.png")
             if not target:
                 bar.update(1)
                 continue
@@ -116,7 +119,7 @@ def reported_scenes(config: BenchmarkConfig, records: list[dict]) -> set[str]:
     """The scenes this run asked for: `config.scenes` of them, or with `config.objects` the scenes
     in order up to the one that brings the evaluated objects to that count."""
     if not config.objects:
-        return {scene_id(config, i) for i in range(config.scenes)}
+        return {scene_id(config, i) for i in range(scene_count(config))}
     objects: dict[str, set] = {}
     for r in records:
         if r["gt"] is not None:
@@ -199,6 +202,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--min-pixels", type=int, default=BenchmarkConfig.min_visible_pixels,
                         help="objects with fewer visible pixels in either view are not evaluated")
     parser.add_argument("--no-grasp", action="store_true", help="pose only, no grasp trials")
+    parser.add_argument("--dataset", default=None, metavar="tod:PATH",
+                        help="score the frames of a TOD-layout dataset (pose only; docs/tod.md) instead of rendered scenes")
     parser.add_argument("--qualitative", type=int, default=3, help="scenes with qualitative sheets")
     parser.add_argument("--mode", default="trials", choices=("trials", "clear"))
     parser.add_argument("--estimate-timeout", type=float, default=BenchmarkConfig.estimate_timeout_s, metavar="S",
@@ -215,6 +220,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError("give --splits or --categories, not both")
         if args.splits and args.mode == "clear":
             raise ValueError("--splits runs pose-and-grasp trials; --mode clear takes --categories")
+        if args.dataset and args.mode == "clear":
+            raise ValueError("--dataset is pose only; --mode clear needs the simulator")
         scenes = args.scenes if args.scenes is not None else (10000 if args.objects else 20)
         fields = dict(estimators=tuple(args.estimators), estimator_kwargs=parse_kwargs(args.estimator_arg),
                       split=args.split, scenes=scenes, objects=args.objects, seed=args.seed,
@@ -226,8 +233,14 @@ def main(argv: list[str] | None = None) -> int:
             fields["categories"] = tuple(args.categories)
         if args.spp is not None:
             fields["spp"] = args.spp
+        if args.dataset:  # pose only; every frame unless --scenes caps them
+            fields.update(dataset=args.dataset, grasp=False, scenes=args.scenes or DATASET_FRAMES)
         config = BenchmarkConfig(**fields)
-        check_estimators(config)
+        if config.dataset:
+            scene_count(config)  # lists the frames: a wrong path fails here, naming it
+            make_estimators(config)  # render-setting warnings do not apply to recorded frames
+        else:
+            check_estimators(config)
     except (ValueError, TypeError, FileNotFoundError, CheckpointError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

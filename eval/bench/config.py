@@ -46,6 +46,9 @@ class BenchmarkConfig:
     """An estimate call that runs longer is a recorded miss "timed out after N s" (None: no limit)."""
     estimator_threads: int = 1
     """torch threads while estimating, in every worker layout, so records do not depend on it."""
+    dataset: str | None = None
+    """"tod:PATH": the frames of a TOD-layout dataset (`eval.datasets`) instead of rendered scenes
+    (pose only; `scenes` is then the most frames to take, in name order)."""
 
     def __post_init__(self) -> None:
         if not self.estimators:
@@ -66,6 +69,12 @@ class BenchmarkConfig:
         integer("estimator_threads", self.estimator_threads, 1, 256)
         if self.estimate_timeout_s is not None:
             real("estimate_timeout_s", self.estimate_timeout_s, 0.001, 1e6)
+        if self.dataset is not None:
+            from eval.datasets import parse_spec
+
+            parse_spec(self.dataset)
+            if self.grasp:
+                raise ValueError("a recorded dataset is pose only: grasp must be False (--no-grasp)")
 
     def env_kwargs(self, ground_truth_maps: bool) -> dict:
         return {"categories": list(self.categories), "split": self.split, "num_objects": list(self.num_objects),
@@ -84,8 +93,21 @@ class BenchmarkConfig:
 
 
 def scene_id(config: BenchmarkConfig, index: int) -> str:
-    """Stable scene name, e.g. "test-00007"."""
+    """Stable scene name, e.g. "test-00007"; a dataset's frame name, e.g. "mug_3/texture_8_pose_3/000010"."""
+    if config.dataset is not None:
+        from eval.datasets import open_dataset
+
+        return open_dataset(config.dataset, config.categories).name(index)
     return f"{config.split}-{index:05d}"
+
+
+def scene_count(config: BenchmarkConfig) -> int:
+    """How many scenes the run takes: `scenes`, or for a dataset at most its number of frames."""
+    if config.dataset is None:
+        return config.scenes
+    from eval.datasets import open_dataset
+
+    return min(config.scenes, len(open_dataset(config.dataset, config.categories)))
 
 
 def scene_seed(config: BenchmarkConfig, index: int) -> int:

@@ -10,6 +10,7 @@ import numpy as np
 
 from envs.transparent_grasp_env import TransparentGraspEnv
 from eval.bench.config import BenchmarkConfig, scene_id, scene_seed
+from eval.datasets import open_dataset
 from eval.records import make_record
 from grasping.planner import grasp_to_action, plan_grasps
 from eval.estimate_guard import Outcome, run_estimator
@@ -82,21 +83,27 @@ def torch_threads(threads: int):
 
 
 class SceneRunner:
-    """Owns one env and one instance of every estimator (one per worker process)."""
+    """Owns one env (or the run's dataset) and one instance of every estimator (one per worker process)."""
 
     def __init__(self, config: BenchmarkConfig):
         self.config = config
         self.estimators = make_estimators(config)
         privileged = any(getattr(e, "uses_ground_truth", False) for e in self.estimators.values())
-        self.env = TransparentGraspEnv(**config.env_kwargs(ground_truth_maps=privileged))
+        self.dataset = open_dataset(config.dataset, config.categories) if config.dataset else None
+        self.env = None if self.dataset is not None else \
+            TransparentGraspEnv(**config.env_kwargs(ground_truth_maps=privileged))
 
     def close(self) -> None:
-        self.env.close()
+        if self.env is not None:
+            self.env.close()
 
     def run(self, index: int) -> SceneResult:
         c = self.config
         name = scene_id(c, index)
-        obs_dict, info = self.env.reset(seed=scene_seed(c, index))
+        if self.dataset is not None:
+            obs_dict, info = self.dataset.read(index)
+        else:
+            obs_dict, info = self.env.reset(seed=scene_seed(c, index))
         obs = Observation.from_dict(obs_dict)
         right_pixels = {s: int(n) for s, n in zip(*np.unique(obs.instance_mask_right, return_counts=True))}
         evaluated = [o for o in info["objects"]
