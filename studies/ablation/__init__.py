@@ -1,0 +1,12 @@
+"""The paper's ablation (its Table III): StereoPose variants trained alike, scored on the same mugs.
+
+A = back-view NOCS (`model.back_view`), B = parallax attention fusion (`model.parallax_attention`),
+C = the epipolar loss (`loss.epipolar`). Rows 1-8 take every combination, row 8 the full model.
+
+    python -m studies.ablation --data DIR --out results/ablation [--steps N --batch-size B]
+
+- `variants`: the rows, their training overrides, and the benchmark estimators that load them;
+- `training`: train what is missing, two runs at a time, resumable, outputs copied to --out;
+- `table`: APs with paired bootstrap intervals (objects resampled), differences against row 8,
+  markdown, JSON and a plot.
+"""

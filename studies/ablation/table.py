@@ -1,0 +1,161 @@
+"""The ablation table: AP per row with paired bootstrap intervals, differences against row 8.
+
+Every variant is scored on the same objects (one benchmark run), so one bootstrap draw of the
+objects (with replacement, `n_boot` times) is applied to all rows at once: a row's interval is
+the 2.5-97.5 % percentile span of its AP over the draws, and its difference against the full
+model is taken draw by draw (paired). Protocol `all` (every ground truth counts).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from common.atomic import atomic_write, atomic_write_text
+from eval.ap import IOU_COLUMNS, POSE_COLUMNS, average_precision, meets, within
+from eval.pose_errors import ErrorTable
+from studies.ablation.variants import FULL_ROW, ROWS, Variant
+
+COLUMNS = ("3D25", "3D50", "10deg5cm", "10deg10cm")
+PAPER = {1: (88.1, 46.5, 16.8, 25.4), 2: (93.3, 55.4, 19.8, 29.3), 3: (89.9, 48.5, 18.7, 27.9),
+         4: (96.4, 63.2, 21.3, 24.2), 5: (95.5, 75.2, 26.8, 31.0), 6: (93.6, 57.7, 21.6, 28.8),
+         7: (93.0, 57.2, 21.1, 31.7), 8: (97.9, 77.4, 34.4, 38.2)}
+"""The paper's Table III (mugs of its real test set), row -> COLUMNS."""
+
+
+def aligned_arrays(table: ErrorTable, estimator: str, trials: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(score (N,), has_pred (N,), tp (len(COLUMNS), N)) of `estimator` in the order of `trials`
+    (the ground-truth objects); a trial the estimator has no record of is a miss."""
+    rows = {table.trial[i]: i for i in np.flatnonzero((table.estimator == estimator) & table.has_gt)}
+    index = np.array([rows.get(t, -1) for t in trials])
+    have = index >= 0
+    pick = np.where(have, index, 0)
+    score = np.where(have, table.score[pick], 0.0)
+    has_pred = have & table.has_pred[pick]
+    tp = np.zeros((len(COLUMNS), len(trials)), bool)
+    with np.errstate(invalid="ignore"):
+        for c, col in enumerate(COLUMNS):
+            if col in IOU_COLUMNS:
+                tp[c] = meets(table.iou3d[pick], IOU_COLUMNS[col][1])
+            else:
+                deg, cm = POSE_COLUMNS[col]
+                tp[c] = within(table.rot_err[pick], deg) & within(table.trans_err[pick], cm)
+    return score, has_pred, tp & has_pred
+
+
+def ap_draws(score: np.ndarray, has_pred: np.ndarray, tp: np.ndarray, draws: np.ndarray) -> np.ndarray:
+    """AP in percent per column for each row of `draws` (indices into the objects): (D, C)."""
+    out = np.empty((len(draws), tp.shape[0]))
+    for d, idx in enumerate(draws):
+        keep = idx[has_pred[idx]]
+        out[d] = 100 * average_precision(score[keep], tp[:, keep], len(idx))
+    return out
+
+
+def interval(values: np.ndarray) -> tuple[float, float]:
+    lo, hi = np.percentile(values, [2.5, 97.5])
+    return float(lo), float(hi)
+
+
+def ablation_table(table: ErrorTable, variants: list[Variant], n_boot: int = 1000, seed: int = 0) -> dict:
+    """{"objects", "n_boot", "rows": {variant: {column: {ap, lo, hi, diff, diff_lo, diff_hi}}}};
+    differences are against the full row of the same seed (absent for the full row itself)."""
+    trials = sorted({table.trial[i] for i in np.flatnonzero(table.has_gt)}, key=str)
+    if not trials:
+        raise ValueError("no ground-truth objects in the ablation records")
+    rng = np.random.default_rng(seed)
+    draws = rng.integers(0, len(trials), size=(n_boot, len(trials)))
+    identity = np.arange(len(trials))[None]
+    point, boot = {}, {}
+    for v in variants:
+        arrays = aligned_arrays(table, f"ablation_{v.name}", trials)
+        point[v.name] = ap_draws(*arrays, identity)[0]
+        boot[v.name] = ap_draws(*arrays, draws)
+    rows = {}
+    for v in variants:
+        full = Variant(FULL_ROW, v.seed).name
+        cells = {}
+        for c, col in enumerate(COLUMNS):
+            lo, hi = interval(boot[v.name][:, c])
+            cell = {"ap": float(point[v.name][c]), "lo": lo, "hi": hi}
+            if v.row != FULL_ROW and full in boot:
+                d_lo, d_hi = interval(boot[v.name][:, c] - boot[full][:, c])
+                cell.update(diff=float(point[v.name][c] - point[full][c]), diff_lo=d_lo, diff_hi=d_hi)
+            cells[col] = cell
+        rows[v.name] = cells
+    return {"objects": len(trials), "n_boot": n_boot, "columns": list(COLUMNS), "rows": rows}
+
+
+def spread(result: dict, variants: list[Variant]) -> dict:
+    """Run-to-run spread: per row trained from more than one seed, the AP range over its seeds."""
+    by_row: dict[int, list[str]] = {}
+    for v in variants:
+        by_row.setdefault(v.row, []).append(v.name)
+    return {str(row): {col: max(result["rows"][n][col]["ap"] for n in names) -
+                       min(result["rows"][n][col]["ap"] for n in names) for col in COLUMNS}
+            for row, names in by_row.items() if len(names) > 1}
+
+
+def markdown(result: dict, variants: list[Variant], budget: dict) -> str:
+    """The table beside the paper's: AP [95 % interval], and the paired difference to row 8."""
+    mark = lambda on: "✓" if on else "–"  # noqa: E731
+    lines = ["# Ablation (the paper's Table III): StereoPose variants on the same test mugs", "",
+             f"{result['objects']} test mugs, {result['n_boot']} paired bootstrap draws of the objects. Budget per "
+             f"variant: {budget['steps']} steps x {budget['batch_size']} from scratch on `{budget['data']}`, "
+             f"preset `{budget['config']}`, {budget['threads']} thread(s). A = back-view NOCS, B = parallax "
+             "attention, C = epipolar loss. Cells: AP [95 % interval]; Δ8: paired difference against row 8 "
+             "of the same seed [95 % interval]; paper: its Table III.", "",
+             "| variant | A | B | C | " + " | ".join(f"{c} | Δ8 | paper" for c in COLUMNS) + " |",
+             "|---|---|---|---|" + "---:|---:|---:|" * len(COLUMNS)]
+    for v in variants:
+        cells = result["rows"][v.name]
+        parts = []
+        for c, col in enumerate(COLUMNS):
+            x = cells[col]
+            diff = f"{x['diff']:+.1f} [{x['diff_lo']:+.1f}, {x['diff_hi']:+.1f}]" if "diff" in x else "–"
+            parts.append(f"{x['ap']:.1f} [{x['lo']:.1f}, {x['hi']:.1f}] | {diff} | {PAPER[v.row][c]:.1f}")
+        lines.append(f"| {v.name} | " + " | ".join(mark(s) for s in ROWS[v.row]) + " | " + " | ".join(parts) + " |")
+    runs = result.get("spread", {})
+    if runs:
+        lines += ["", "Run-to-run spread (AP range over seeds): " + "; ".join(
+            f"row {row}: " + ", ".join(f"{c} {d:.1f}" for c, d in cols.items()) for row, cols in runs.items())]
+    return "\n".join(lines) + "\n"
+
+
+def plot(result: dict, variants: list[Variant], path: Path) -> Path:
+    """Grouped bars: per column, each variant's AP with its interval, the paper's value as a dot."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(COLUMNS), figsize=(4 * len(COLUMNS), 3.6), sharey=True)
+    x = np.arange(len(variants))
+    for ax, col in zip(axes, COLUMNS):
+        ap = np.array([result["rows"][v.name][col]["ap"] for v in variants])
+        err = np.array([[ap[i] - result["rows"][v.name][col]["lo"], result["rows"][v.name][col]["hi"] - ap[i]]
+                        for i, v in enumerate(variants)]).T
+        ax.bar(x, ap, yerr=err, capsize=2, color=["tab:blue" if v.row == FULL_ROW else "tab:gray" for v in variants])
+        ax.plot(x, [PAPER[v.row][COLUMNS.index(col)] for v in variants], "o", color="tab:red", label="paper")
+        ax.set_xticks(x, [v.name.replace("_seed", "\ns") for v in variants], fontsize=7)
+        ax.set_title(col)
+        ax.set_ylim(0, 100)
+    axes[0].set_ylabel("AP (%)")
+    axes[0].legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    plt.close(fig)
+    return path
+
+
+def write_table(result: dict, variants: list[Variant], budget: dict, out: Path) -> list[Path]:
+    """ablation.json, ablation.md, ablation.png, and each variant's metrics.json under out/<variant>/."""
+    result = {**result, "spread": spread(result, variants), "budget": budget, "paper": PAPER}
+    written = [atomic_write_text(out / "ablation.json", json.dumps(result, indent=1) + "\n"),
+               atomic_write_text(out / "ablation.md", markdown(result, variants, budget)),
+               plot(result, variants, out / "ablation.png")]
+    for v in variants:
+        (out / v.name).mkdir(parents=True, exist_ok=True)
+        written.append(atomic_write_text(out / v.name / "metrics.json",
+                                         json.dumps({"objects": result["objects"], **result["rows"][v.name]}, indent=1) + "\n"))
+    return written

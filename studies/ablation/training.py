@@ -1,0 +1,106 @@
+"""Train the ablation's variants: what is missing, two runs at a time, each resumable.
+
+A variant's run lives under the cache dir (`run_dir`: checkpoint, resume state) while it trains;
+when it has finished, its train.json, config.json, loss log and curve are copied to
+`OUT/<variant>/` (committed; the weights are not). A variant with `OUT/<variant>/train.json`
+marked finished is never trained again; one with a partial run in the cache resumes it.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from common.atomic import atomic_write_text
+from assets.cache import cache_dir
+from studies.ablation.variants import Variant
+
+KEPT_FILES = ("train.json", "config.json", "loss_log.jsonl", "loss_curve.png", "render_settings.json")
+"""What `OUT/<variant>/` keeps of a finished run."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    """The same for every variant: data, steps x batch, schedule (the preset's), threads."""
+
+    data: str
+    val_data: str | None = None
+    config: str = "cpu"
+    steps: int = 1500
+    batch_size: int = 16
+    threads: int = 1
+    overrides: tuple[str, ...] = field(default_factory=tuple)
+    """Extra `section.field=value` overrides applied to every variant alike."""
+
+    def __post_init__(self) -> None:
+        if self.steps < 1 or self.batch_size < 1 or self.threads < 1:
+            raise ValueError(f"steps, batch size and threads must be >= 1, got {self.steps}, {self.batch_size}, "
+                             f"{self.threads}")
+
+    def key(self) -> str:
+        """A short hash naming this budget's runs under the cache dir."""
+        return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:12]
+
+
+def run_dir(budget: Budget, variant: Variant) -> Path:
+    return cache_dir("ablation", budget.key()) / variant.name
+
+
+def command(budget: Budget, variant: Variant, out: Path, resume: bool) -> list[str]:
+    """The training command of one variant (the project's one StereoPose training command)."""
+    cmd = [sys.executable, "-m", "perception.stereopose.train", "--config", budget.config, "--data", budget.data,
+           "--out", str(out), "--steps", str(budget.steps), "--batch-size", str(budget.batch_size),
+           "--seed", str(variant.seed), "--threads", str(budget.threads), "--no-progress", *variant.flags]
+    if budget.val_data:
+        cmd += ["--val-data", budget.val_data]
+    for item in budget.overrides:
+        cmd += ["--set", item]
+    return cmd + (["--resume"] if resume else [])
+
+
+def is_finished(directory: Path) -> bool:
+    path = directory / "train.json"
+    try:
+        return bool(json.loads(path.read_text()).get("finished"))
+    except (OSError, ValueError):
+        return False
+
+
+def train_variant(budget: Budget, variant: Variant, out: Path, log: Path) -> Path:
+    """Train (or resume) one variant; copy its records to `out/<variant>/`; returns the run dir."""
+    run = run_dir(budget, variant)
+    if not is_finished(run):
+        resume = (run / "resume" / "state.pt").exists()
+        log.parent.mkdir(parents=True, exist_ok=True)
+        with open(log, "a") as stream:
+            code = subprocess.run(command(budget, variant, run, resume), stdout=stream, stderr=subprocess.STDOUT).returncode
+        if code != 0 or not is_finished(run):
+            raise RuntimeError(f"ablation variant {variant.name} did not finish (exit {code}); see {log}")
+    kept = out / variant.name
+    kept.mkdir(parents=True, exist_ok=True)
+    for name in KEPT_FILES:
+        if (run / name).exists():
+            shutil.copyfile(run / name, kept / name)
+    atomic_write_text(kept / "budget.json", json.dumps({**asdict(budget), "variant": variant.name,
+                                                        "switches": variant.switches, "run_dir": str(run)}, indent=1))
+    return run
+
+
+def train_missing(budget: Budget, variants: list[Variant], out: Path, parallel: int = 2) -> dict[str, Path]:
+    """{variant name: run dir} after training every variant not finished yet, `parallel` at a time."""
+    todo = [v for v in variants if not (is_finished(out / v.name) and is_finished(run_dir(budget, v)))]
+    done = {v.name: run_dir(budget, v) for v in variants if v not in todo}
+    if todo:
+        print(f"ablation: training {len(todo)} of {len(variants)} variants ({', '.join(v.name for v in todo)}), "
+              f"{parallel} at a time, {budget.steps} steps x {budget.batch_size}", flush=True)
+    with ThreadPoolExecutor(max_workers=max(1, parallel)) as pool:
+        futures = {v.name: pool.submit(train_variant, budget, v, out, out / "logs" / f"{v.name}.log") for v in todo}
+        for name, future in futures.items():
+            done[name] = future.result()
+            print(f"ablation: {name} trained", flush=True)
+    return done
