@@ -6,6 +6,7 @@ principal point at the image centre is therefore cx = W/2 − 0.5, cy = H/2 − 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -126,17 +127,24 @@ def sample_camera_pose(rng: np.random.Generator, centre: np.ndarray = np.zeros(3
     return look_at(eye, target, np.radians(rng.uniform(-sampling.roll_deg, sampling.roll_deg)))
 
 
+def camera_rays_at(K: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit directions (N, 3) in the camera frame through pixel positions uv (N, 2), and
+    z_per_t (N,): the camera-z depth reached per unit of ray length."""
+    uv = np.asarray(uv, np.float64)
+    d = np.stack([(uv[:, 0] - K[0, 2]) / K[0, 0], (uv[:, 1] - K[1, 2]) / K[1, 1], np.ones(len(uv))], -1)
+    norm = np.linalg.norm(d, axis=1)
+    d /= norm[:, None]
+    return d, 1.0 / norm
+
+
 def pixel_rays_at(K: np.ndarray, T_world_camera: np.ndarray, uv: np.ndarray):
     """Rays through pixel positions uv (N, 2) (OpenCV: pixel centres at integers).
 
     Returns origin (3,), unit world directions (N, 3), and z_per_t (N,): the camera-z depth
     reached per unit of ray length (so z = t * z_per_t).
     """
-    uv = np.asarray(uv, np.float64)
-    d = np.stack([(uv[:, 0] - K[0, 2]) / K[0, 0], (uv[:, 1] - K[1, 2]) / K[1, 1], np.ones(len(uv))], -1)
-    norm = np.linalg.norm(d, axis=1)
-    d /= norm[:, None]
-    return T_world_camera[:3, 3].copy(), d @ T_world_camera[:3, :3].T, 1.0 / norm
+    d, z_per_t = camera_rays_at(K, uv)
+    return T_world_camera[:3, 3].copy(), d @ T_world_camera[:3, :3].T, z_per_t
 
 
 def pixel_grid(width: int, height: int) -> np.ndarray:
@@ -145,9 +153,19 @@ def pixel_grid(width: int, height: int) -> np.ndarray:
     return np.stack([u.ravel(), v.ravel()], 1).astype(np.float64)
 
 
+@lru_cache(maxsize=4)
+def _camera_grid_rays(intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
+    """`camera_rays_at` through every pixel centre (read-only arrays, shared between calls)."""
+    d, z_per_t = camera_rays_at(intrinsics.K, pixel_grid(intrinsics.width, intrinsics.height))
+    d.flags.writeable = z_per_t.flags.writeable = False
+    return d, z_per_t
+
+
 def pixel_rays(intrinsics: Intrinsics, T_world_camera: np.ndarray):
-    """`pixel_rays_at` through every pixel centre, row-major."""
-    return pixel_rays_at(intrinsics.K, T_world_camera, pixel_grid(intrinsics.width, intrinsics.height))
+    """`pixel_rays_at` through every pixel centre, row-major (the same values, the camera-frame
+    grid computed once per intrinsics). z_per_t is read-only."""
+    d, z_per_t = _camera_grid_rays(intrinsics)
+    return T_world_camera[:3, 3].copy(), d @ T_world_camera[:3, :3].T, z_per_t
 
 
 def project(K: np.ndarray, T_camera_world: np.ndarray, points_world: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from envs.camera import Intrinsics, pixel_grid, pixel_rays, pixel_rays_at, project
+from envs.camera import Intrinsics, pixel_rays, pixel_rays_at, project
 from envs.mitsuba_scene import MitsubaScene
 from envs.scene import PlacedObject
 
@@ -112,6 +112,31 @@ class RayCaster:
         Returns (accepted shape index or MISS (N,), distance from the original origin (N,),
         points (N, 3), prim (N,)).
         """
+        return self.follow(origins, dirs, lambda index, _rays: accept(index), max_hops, geometry)
+
+    def cast_to_targets(self, origins: np.ndarray, dirs: np.ndarray, targets: np.ndarray, max_hops: int = 32,
+                        geometry: str = "objects"):
+        """`cast_until` where ray i is accepted on meeting object slot `targets[i]` (targets (N,))."""
+        return self.follow(origins, dirs, lambda index, rays: index == targets[rays], max_hops, geometry)
+
+    def slots_met(self, origins: np.ndarray, dirs: np.ndarray, max_hops: int = 32,
+                  geometry: str = "objects") -> np.ndarray:
+        """(N, max_objects) bool: the object slots ray i meets among its first `max_hops`
+        surfaces of `geometry`, each ray followed through every surface as `cast_until` does."""
+        met = np.zeros((len(dirs), self.scene.config.max_objects), bool)
+
+        def record(index: np.ndarray, rays: np.ndarray) -> np.ndarray:
+            hit = index >= 0
+            met[rays[hit], index[hit]] = True
+            return np.zeros(len(index), bool)
+
+        self.follow(origins, dirs, record, max_hops, geometry)
+        return met
+
+    def follow(self, origins: np.ndarray, dirs: np.ndarray, accept, max_hops: int = 32,
+               geometry: str = "objects"):
+        """`cast_until` with `accept(shape_index (M,), ray ids (M,))` for the M rays still going;
+        the same returns."""
         n = len(dirs)
         origins = np.array(np.broadcast_to(origins, dirs.shape), np.float64)
         found = np.full(n, MISS, np.int64)
@@ -125,7 +150,7 @@ class RayCaster:
                 break
             index, t, p, prim = self.cast(origins[active], dirs[active], geometry)
             hit = index != MISS
-            ok = hit & accept(index)
+            ok = hit & accept(index, active)
             sel = active[ok]
             found[sel], dist[sel], points[sel], prims[sel] = index[ok], travelled[active][ok] + t[ok], p[ok], prim[ok]
             go = hit & ~ok
@@ -161,28 +186,41 @@ def truth_at_pixels(caster: RayCaster, objects: tuple[PlacedObject, ...], K: np.
     Without `with_back` the back NOCS stay 0 and handle hits count front hits only (faster).
     """
     eye, dirs, z_per_t = pixel_rays_at(K, T_world_camera, np.asarray(uv, np.float64))
+    return _truth_along_rays(caster, objects, eye, dirs, z_per_t, with_back)
+
+
+def _truth_along_rays(caster: RayCaster, objects: tuple[PlacedObject, ...], eye: np.ndarray, dirs: np.ndarray,
+                      z_per_t: np.ndarray, with_back: bool) -> PixelTruth:
+    """`truth_at_pixels` for rays from `eye` along unit `dirs` (N, 3) with their z_per_t (N,)."""
     index, t, points, prims = caster.cast(eye, dirs)
     n = len(dirs)
     depth = np.where(np.isfinite(t), t * z_per_t, 0.0).astype(np.float32)
     front = np.zeros((n, 3), np.float32)
     back = np.zeros((n, 3), np.float32)
     handle_hit = np.zeros(n, bool)
+    to_nocs, handles, pixels = [], [], []
     for k, obj in enumerate(objects):
         pix = np.where(index == k)[0]
-        if not len(pix):
-            continue
         T_obj_world = np.linalg.inv(obj.T_world_object)
-        to_nocs = lambda p: obj.asset.to_nocs(p @ T_obj_world[:3, :3].T + T_obj_world[:3, 3])  # noqa: E731
-        front[pix] = to_nocs(points[pix])
-        handle = obj.asset.part_labels.astype(bool)
-        handle_hit[pix] = handle[prims[pix]]
-        if not with_back:
-            continue
-        start = eye + dirs[pix] * (t[pix] + obj.asset.nocs_scale + 0.01)[:, None]
-        found, _, p_back, prim_back = caster.cast_until(start, -dirs[pix], lambda i, k=k: i == k)
-        ok = found == k
-        back[pix[ok]] = to_nocs(p_back[ok])
-        handle_hit[pix] |= ok & handle[prim_back]
+        to_nocs.append(lambda p, T=T_obj_world, a=obj.asset: a.to_nocs(p @ T[:3, :3].T + T[:3, 3]))
+        handles.append(obj.asset.part_labels.astype(bool))
+        pixels.append(pix)
+        if len(pix):
+            front[pix] = to_nocs[k](points[pix])
+            handle_hit[pix] = handles[k][prims[pix]]
+    if with_back and any(len(pix) for pix in pixels):
+        # Each pixel's ray is followed back from beyond its object until it meets that object.
+        order = np.concatenate(pixels)
+        targets = np.concatenate([np.full(len(pix), k, np.int64) for k, pix in enumerate(pixels)])
+        scale = np.concatenate([np.full(len(pix), obj.asset.nocs_scale) for pix, obj in zip(pixels, objects)])
+        start = eye + dirs[order] * (t[order] + scale + 0.01)[:, None]
+        found, _, p_back, prim_back = caster.cast_to_targets(start, -dirs[order], targets)
+        at = 0
+        for k, pix in enumerate(pixels):
+            ok = found[at:at + len(pix)] == k
+            back[pix[ok]] = to_nocs[k](p_back[at:at + len(pix)][ok])
+            handle_hit[pix] |= ok & handles[k][prim_back[at:at + len(pix)]]
+            at += len(pix)
     return PixelTruth(index, depth, front, back, handle_hit, z_per_t, t)
 
 
@@ -190,34 +228,45 @@ def view_truth(caster: RayCaster, objects: tuple[PlacedObject, ...], intrinsics:
                T_world_camera: np.ndarray, with_back: bool = True) -> ViewTruth:
     """All ground-truth maps of one view of the loaded scene (back NOCS only `with_back`)."""
     w, h = intrinsics.width, intrinsics.height
-    truth = truth_at_pixels(caster, objects, intrinsics.K, T_world_camera, pixel_grid(w, h), with_back)
     eye, dirs, z_per_t = pixel_rays(intrinsics, T_world_camera)
+    truth = _truth_along_rays(caster, objects, eye, dirs, z_per_t, with_back)
     mask = np.where(truth.index >= 0, truth.index + 1, 0).astype(np.uint8)
     bg_index, bg_t, _, _ = caster.cast(eye, dirs, "environment")
     bg = np.where(bg_index != MISS, bg_t * z_per_t, 0.0).astype(np.float32)
-    T_camera_world = np.linalg.inv(T_world_camera)
-    truths = [ObjectTruth(int((truth.index == k).sum()),
-                          _amodal_pixels(caster, obj, k, intrinsics, T_world_camera, T_camera_world, eye, dirs),
-                          bool(truth.handle_hit[truth.index == k].any()))
-              for k, obj in enumerate(objects)]
+    amodal = _amodal_pixels(caster, objects, intrinsics, T_world_camera, eye, dirs)
+    truths = [ObjectTruth(int((truth.index == k).sum()), amodal[k], bool(truth.handle_hit[truth.index == k].any()))
+              for k in range(len(objects))]
     return ViewTruth(mask.reshape(h, w), truth.depth.reshape(h, w), bg.reshape(h, w),
                      truth.front.reshape(h, w, 3), truth.back.reshape(h, w, 3), truths)
 
 
-def _amodal_pixels(caster, obj, k, intrinsics, T_world_camera, T_camera_world, eye, dirs) -> int:
-    """Pixels (inside the image) whose ray meets object k, ignoring occluders."""
+def _box_pixels(obj: PlacedObject, intrinsics: Intrinsics, T_world_camera: np.ndarray,
+                T_camera_world: np.ndarray) -> np.ndarray:
+    """Flat indices of the image pixels inside the projection of the object's bounding box
+    (none when a box corner lies behind the camera, or the box is off the image)."""
     ext = obj.asset.extents
     corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * ext / 2
     world = corners @ obj.T_world_object[:3, :3].T + obj.T_world_object[:3, 3]
     if np.any((world - T_world_camera[:3, 3]) @ T_world_camera[:3, 2] <= 0):
-        return 0
+        return np.zeros(0, np.int64)
     uv = project(intrinsics.K, T_camera_world, world)
     u0, v0 = np.floor(uv.min(0)).astype(int)
     u1, v1 = np.ceil(uv.max(0)).astype(int)
     u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, intrinsics.width - 1), min(v1, intrinsics.height - 1)
     if u1 < u0 or v1 < v0:
-        return 0
+        return np.zeros(0, np.int64)
     vv, uu = np.mgrid[v0:v1 + 1, u0:u1 + 1]
-    sel = (vv * intrinsics.width + uu).ravel()
-    found, _, _, _ = caster.cast_until(eye, dirs[sel], lambda i: i == k)
-    return int((found == k).sum())
+    return (vv * intrinsics.width + uu).ravel()
+
+
+def _amodal_pixels(caster: RayCaster, objects: tuple[PlacedObject, ...], intrinsics: Intrinsics,
+                   T_world_camera: np.ndarray, eye: np.ndarray, dirs: np.ndarray) -> list[int]:
+    """Per object, the pixels (inside the image and its box's projection) whose ray meets it,
+    occluders ignored. The rays of all boxes are followed together through the object geometry."""
+    T_camera_world = np.linalg.inv(T_world_camera)
+    boxes = [_box_pixels(obj, intrinsics, T_world_camera, T_camera_world) for obj in objects]
+    if not any(len(b) for b in boxes):
+        return [0] * len(objects)
+    rays = np.unique(np.concatenate(boxes))
+    met = caster.slots_met(eye, dirs[rays])
+    return [int(met[np.searchsorted(rays, box), k].sum()) if len(box) else 0 for k, box in enumerate(boxes)]

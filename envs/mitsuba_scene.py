@@ -124,9 +124,9 @@ def _normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Area-weighted unit vertex normals (V, 3)."""
     tri = vertices[faces]
     face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    n = np.zeros_like(vertices)
-    for k in range(3):
-        np.add.at(n, faces[:, k], face_n)
+    # Each vertex sums its faces' normals in the order corner 0 of every face, then corner 1, then 2.
+    corners = faces.T.ravel()
+    n = np.stack([np.bincount(corners, np.tile(face_n[:, c], 3), len(vertices)) for c in range(3)], 1)
     return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
 
 
