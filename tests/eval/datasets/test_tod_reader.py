@@ -1,13 +1,18 @@
 """The TOD reader on hand-made one-frame datasets in the published layout, and its named errors."""
+import json
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 
+from eval.bench.config import BenchmarkConfig
+from eval.benchmark import main as benchmark_main
 from eval.datasets import open_dataset, parse_spec
 from eval.datasets.alignment import main as alignment_main, read_table
-from eval.datasets.tod import DAMAGED_FRAMES, AlignmentSource, TodDataset, TodError, TodFrame, list_frames, read_frame
+from eval.datasets.tod import (DAMAGED_FRAMES, AlignmentSource, TodDataset, TodError, TodFrame, handle_visible,
+                               list_frames, read_frame)
+from eval.records import read_records
 from perception import Observation
 from tests.eval.datasets import tod_fixture as fx
 
@@ -115,3 +120,43 @@ def test_the_alignment_command_writes_the_table_the_reader_prefers(root, tmp_pat
     np.testing.assert_allclose(info["objects"][0]["extents"], [0.095, 0.08, 0.07], atol=1e-6)
     assert alignment_main(["--objects", str(tmp_path / "nowhere")]) == 2
     assert "error: " in capsys.readouterr().err
+
+
+def test_the_benchmark_scores_tod_frames_and_stops_at_a_broken_one_keeping_the_rest(tmp_path, capsys):
+    root = tmp_path / "data"
+    fx.write_frame(root, frame="000003")
+    fx.write_frame(root, frame="000004")
+    broken = root / "mug_0" / "texture_1_pose_2" / "000004_L.pbtxt"
+    broken.write_text("kp_target {\n")
+    out = tmp_path / "bench"
+    args = ["--dataset", f"tod:{root}", "--estimators", "oracle", "--qualitative", "1", "--min-pixels", "10",
+            "--out", str(out)]
+    assert benchmark_main(args) == 2
+    err = capsys.readouterr().err
+    assert f"error: {broken}: not a text protobuf" in err
+    records = read_records(out / "records.jsonl")  # the frame before the broken one is committed
+    assert [(r["scene"], r["object"], r["grasp"]) for r in records] == [("mug_0/texture_1_pose_2/000003", 1, None)]
+    broken.write_text(fx.target_text())
+    assert benchmark_main(args) == 0  # resumes with the repaired frame
+    records = read_records(out / "records.jsonl")
+    assert [r["scene"] for r in records] == ["mug_0/texture_1_pose_2/000003", "mug_0/texture_1_pose_2/000004"]
+    metrics = json.loads((out / "metrics.json").read_text())["splits"]["all"]["oracle"]
+    assert metrics["10deg5cm"] == 100.0 and metrics["n_gt"] == 2
+    assert (out / "qualitative" / "mug_0_texture_1_pose_2_000003.png").is_file()
+
+
+def test_dataset_options_that_need_the_simulator_are_refused(root, capsys):
+    assert benchmark_main(["--dataset", f"tod:{root}", "--mode", "clear", "--out", str(root / "x")]) == 2
+    assert "--dataset is pose only" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="pose only"):
+        BenchmarkConfig(dataset=f"tod:{root}", grasp=True)
+
+
+@pytest.mark.parametrize("yaw_deg, visible", [(180, True), (0, False), (60, True)])
+def test_a_mugs_handle_is_hidden_only_behind_its_body(yaw_deg, visible):
+    # camera looks along +z at a mug 0.5 m away; canonical y up = camera -y; the handle along x
+    keypoints = np.array([[0.0, 0.04, 0.0], [0.0, -0.04, 0.0], [0.06, 0.0, 0.0]])
+    yaw = np.radians(yaw_deg)  # 0: handle pointing away from the camera (+z), 180: towards it
+    R_yaw = np.array([[np.cos(yaw), 0, np.sin(yaw)], [0, 1, 0], [-np.sin(yaw), 0, np.cos(yaw)]])
+    R = np.array([[0.0, 0, 1], [0, -1, 0], [1, 0, 0]]) @ R_yaw
+    assert handle_visible(R, np.array([0, 0, 0.5]), keypoints, np.array([0.1, 0.08, 0.07])) == visible
