@@ -152,7 +152,8 @@ def summarize(records_path: Path, out: Path, config: BenchmarkConfig | None = No
 
 def summarize_splits(config: BenchmarkConfig, records: dict[str, Path], out: Path, protocol: str) -> str:
     """`summarize` each split into `out/<split>`, then out/summary.json and summary.md: the Table I
-    columns of each split (from its own split row) beside the network / solver timings."""
+    columns of each split (from its own split row, with the 95 % intervals that resample instances
+    and scenes where metrics has them) beside the network / solver timings."""
     summary: dict = {"protocol": protocol, "splits": {}, "timings": {}}
     lines = ["| split | estimator | " + " | ".join(HEADLINE) + " | ms/obj | network ms/obj | solver ms/obj |",
              "|" + "---|" * (len(HEADLINE) + 5)]
@@ -164,7 +165,7 @@ def summarize_splits(config: BenchmarkConfig, records: dict[str, Path], out: Pat
         summary["splits"][split], summary["timings"][split] = metrics, timings
         for name, row in metrics.items():
             t = timings.get(name, {})
-            cells = [_cell(row.get(c)) for c in HEADLINE] + [_cell(t.get(k)) for k in
+            cells = [_cell(row.get(c), row.get("ci95", {}).get(c)) for c in HEADLINE] + [_cell(t.get(k)) for k in
                                                              ("latency_ms_per_object", "network_ms_per_object",
                                                               "solver_ms_per_object")]
             lines.append(f"| {split} | {name} | " + " | ".join(cells) + " |")
@@ -174,8 +175,12 @@ def summarize_splits(config: BenchmarkConfig, records: dict[str, Path], out: Pat
     return table
 
 
-def _cell(value) -> str:
-    return "-" if value is None else (f"{value:.1f}" if isinstance(value, float) else str(value))
+def _cell(value, interval: dict | None = None) -> str:
+    """A summary cell: '38.6', or with its 95 % interval (metrics' `ci95`) '38.6 [30.1, 47.0]'."""
+    if value is None:
+        return "-"
+    text = f"{value:.1f}" if isinstance(value, float) else str(value)
+    return text if not interval else f"{text} [{interval['low']:.1f}, {interval['high']:.1f}]"
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -17,15 +17,22 @@ metrics.json (docs/design.md §metrics) is
      "splits":   {SPLIT: {ESTIMATOR: {COLUMN: value}}},
      "per_category": {CATEGORY: {ESTIMATOR: {COLUMN: value}}},
      "latency":  {SPLIT: {ESTIMATOR: {"n", "mean_s", "median_s"}}},
-     "paired":   {"reference": NAME, "estimators": {ESTIMATOR: {...}}}   (only with a reference)}
+     "paired":   {"reference": NAME, "estimators": {ESTIMATOR: {...}}}   (only with a reference),
+     "intervals": {...}                                                     (protocol all only)}
 
 SPLIT is `bottle`, `bottle_cup`, `mug`, `all`. A split is present only when some record falls in
 its categories, and an estimator row only when that estimator has a record there. COLUMN:
 `3D25 3D50 3D75 oIoU25 oIoU50 5deg2cm 5deg5cm 10deg2cm 10deg5cm 10deg10cm` (AP in percent: the
 mean over the split's categories that have ground truth; null if none has), `rot_err_deg`,
 `trans_err_cm` (means over records with both a ground truth and a prediction; null if none),
-`n_gt`, `n_pred`, and `grasp` = {n, success_rate, ci_low, ci_high} (fractions, Wilson 95 %),
-present only where grasps were recorded. "per_category" has the same columns per category
+`n_gt`, `n_pred`, `grasp` = {n, success_rate, ci_low, ci_high} (fractions, Wilson 95 %),
+present only where grasps were recorded, and `ci95` = {COLUMN: {low, high, half_width}} (percent)
+for 3D25 3D50 10deg5cm 10deg10cm recall_10deg5cm: 95 % intervals that resample test instances and
+scenes (`eval.pose_intervals`; protocol `all` only, described by the top-level "intervals"
+{n_boot, confidence, seed, instances_known, method}). "paired" rows hold {n, half_width,
+rate_reference, rate_estimator, only_reference, only_estimator, p_mcnemar, diff, ci_low, ci_high,
+p_bootstrap, n_boot}: diff = rate(estimator) − rate(reference), its paired-bootstrap 95 % interval
+and half_width = (ci_high − ci_low) / 2. "per_category" has the same columns per category
 (the only place a cup-only row appears). JSON has no NaN: undefined values are null.
 """
 from __future__ import annotations
@@ -45,6 +52,7 @@ from assets.categories import CATEGORIES
 from eval.ap import (CM_THRESHOLDS, DEGREE_THRESHOLDS, IOU_COLUMNS, IOU_THRESHOLDS, POSE_COLUMNS,
                      average_precision, mean_ap, meets, within)
 from eval.pose_errors import ErrorTable, evaluate
+from eval.pose_intervals import BootstrapConfig, IntervalScorer
 from eval.nocs_protocol import nocs_category_aps
 from eval.records import read_records
 from eval.stats import mcnemar_exact, paired_bootstrap, wilson_interval
@@ -58,6 +66,9 @@ COLUMNS = AP_COLUMNS + ["recall_10deg5cm", "rot_err_deg", "trans_err_cm", "n_gt"
 DEFAULT_REFERENCE = "stereopose"
 PROTOCOLS = ("all", "nocs")
 """Scoring protocols; the first is the default."""
+INTERVAL_METHOD = ("estimate ± z·sqrt(V), V = 2 (V_instances + V_scenes) − V_both from three bootstraps on the same "
+                   "draws (instances within category; scenes; both, as product weights), clipped to [0, 100] "
+                   "(eval.pose_intervals)")
 
 
 def _true_positives(table: ErrorTable, rows: np.ndarray) -> dict[str, np.ndarray]:
@@ -172,6 +183,7 @@ def paired_grasp(table: ErrorTable, a: str, b: str, n_boot: int = 10000, seed: i
     mc = mcnemar_exact(xb, xa)
     bs = paired_bootstrap(xb, xa, n_boot=n_boot, seed=seed)
     return {"n": len(common),
+            "half_width": (bs["ci_high"] - bs["ci_low"]) / 2,
             "rate_reference": float(xa.mean()) if len(common) else float("nan"),
             "rate_estimator": float(xb.mean()) if len(common) else float("nan"),
             "only_reference": mc["only_b"], "only_estimator": mc["only_a"], "p_mcnemar": mc["p_value"],
@@ -190,10 +202,12 @@ class Scores:
     table: ErrorTable
 
 
-def score(records: list[dict], reference: str | None = None, workers: int = 1, protocol: str = "all") -> Scores:
+def score(records: list[dict], reference: str | None = None, workers: int = 1, protocol: str = "all",
+          intervals: BootstrapConfig | None = BootstrapConfig()) -> Scores:
     """Score validated records. `reference`: the estimator the others are compared with on grasp
     success (paired); default `stereopose` when present, else no comparison. `protocol`: one of
-    `PROTOCOLS` (see the module docstring)."""
+    `PROTOCOLS` (see the module docstring). `intervals`: the bootstrap of the rows' `ci95`
+    (protocol `all` only; None: no intervals)."""
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; expected one of {', '.join(PROTOCOLS)}")
     table = evaluate(records, workers=workers, pairs=protocol == "nocs")
@@ -207,6 +221,13 @@ def score(records: list[dict], reference: str | None = None, workers: int = 1, p
             if np.any((table.estimator == est) & (table.category == c) & table.has_gt):
                 curves[est][c] = {k: 100.0 * v for k, v in cv.items()}
     metrics: dict = {"protocol": protocol, "splits": {}, "per_category": {}, "latency": {}}
+    bootstrap = None
+    if intervals is not None and protocol == "all" and len(records):
+        instance = [str(r.get("instance") or "") for r in records]
+        bootstrap = IntervalScorer(table, [str(scene) for scene, _ in table.trial], instance, intervals)
+        metrics["intervals"] = {"n_boot": bootstrap.n_boot, "confidence": intervals.confidence,
+                                "seed": intervals.seed, "instances_known": any(instance),
+                                "method": INTERVAL_METHOD}
     groups = [("splits", s, cats) for s, cats in SPLITS.items()] + [("per_category", c, (c,)) for c in cats_present]
     for key, name, cats in groups:
         in_split = np.isin(table.category, cats)
@@ -220,7 +241,9 @@ def score(records: list[dict], reference: str | None = None, workers: int = 1, p
             if not sel.any():
                 continue
             aps = {c: per_cat_aps[est, c] for c in cats if np.any(sel & table.has_gt & (table.category == c))}
-            metrics[key][name][est] = _row(table, sel, aps)
+            row = metrics[key][name][est] = _row(table, sel, aps)
+            if bootstrap is not None:
+                row["ci95"] = bootstrap.row(est, list(aps), row)
             if key == "splits":
                 metrics["latency"][name][est] = _latency(table.latency[sel])
     if reference is None and DEFAULT_REFERENCE in estimators:
@@ -291,6 +314,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="all: every ground truth and prediction counts (default); nocs: the NOCS "
                         "evaluation code's matching, pose AP over pairs matched at 3D IoU > 0.1")
     parser.add_argument("--no-plots", action="store_true", help="with --out: skip the curve PNGs")
+    parser.add_argument("--n-boot", type=int, default=BootstrapConfig.n_boot,
+                        help="bootstrap replicates of the Table I intervals (0: no intervals)")
     parser.add_argument("--markdown", action="store_true", help="print markdown tables")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
@@ -301,9 +326,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     t_read = time.perf_counter() - t0
     try:
+        intervals = BootstrapConfig(n_boot=args.n_boot) if args.n_boot else None
         scores = score(records, reference=args.reference, workers=args.workers or default_workers(),
-                       protocol=args.protocol)
-    except ValueError as e:  # an unknown --reference
+                       protocol=args.protocol, intervals=intervals)
+    except ValueError as e:  # an unknown --reference, a bad --n-boot
         print(f"error: {e}", file=sys.stderr)
         return 2
     t_score = time.perf_counter() - t0 - t_read

@@ -68,18 +68,38 @@ def split_table(metrics: dict, split: str, markdown: bool = False) -> str:
     return format_table(headers, rows, markdown)
 
 
+INTERVAL_HEADERS = [("3D25", "3D25"), ("3D50", "3D50"), ("10deg5cm", "10°5cm"), ("10deg10cm", "10°10cm"),
+                    ("recall_10deg5cm", "R10°5cm")]
+"""(metrics.json column, printed header) of the cells that carry a `ci95` interval."""
+
+
+def interval_cell(value, ci: dict | None) -> str:
+    """'38.6 [30.1, 47.0]' (percent), the bare value without an interval, '-' without a value."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    return f"{value:.1f}" if not ci else f"{value:.1f} [{ci['low']:.1f}, {ci['high']:.1f}]"
+
+
+def interval_table(metrics: dict, split: str, markdown: bool = False) -> str:
+    """One row per estimator of `split`: the Table I cells with their 95 % intervals."""
+    rows = [[est] + [interval_cell(m.get(key), m.get("ci95", {}).get(key)) for key, _ in INTERVAL_HEADERS]
+            for est, m in metrics["splits"].get(split, {}).items()]
+    return format_table(["estimator"] + [h for _, h in INTERVAL_HEADERS], rows, markdown)
+
+
 def paired_table(paired: dict, markdown: bool = False) -> str:
     """Grasp success of each estimator against the reference on identical trials."""
     ref = paired["reference"]
-    headers = ["estimator", "trials", f"{ref} %", "estimator %", "diff pp [95% CI]", "only ref", "only est",
+    headers = ["estimator", "trials", f"{ref} %", "estimator %", "diff pp [95% CI]", "± pp", "only ref", "only est",
                "McNemar p", "bootstrap p"]
     rows = []
     for est, r in paired["estimators"].items():
         if not r["n"]:
-            rows.append([est, "0"] + ["-"] * 7)
+            rows.append([est, "0"] + ["-"] * 8)
             continue
         rows.append([est, str(r["n"]), f"{100 * r['rate_reference']:.1f}", f"{100 * r['rate_estimator']:.1f}",
                      f"{100 * r['diff']:+.1f} [{100 * r['ci_low']:+.1f}, {100 * r['ci_high']:+.1f}]",
+                     f"{100 * (r['ci_high'] - r['ci_low']) / 2:.1f}",
                      str(r["only_reference"]), str(r["only_estimator"]), f"{r['p_mcnemar']:.3g}",
                      f"<{1 / r['n_boot']:.0e}" if r["p_bootstrap"] <= 1 / r["n_boot"] else f"{r['p_bootstrap']:.3g}"])
     return format_table(headers, rows, markdown)
@@ -94,6 +114,10 @@ def report(metrics: dict, markdown: bool = False) -> str:
         if split in metrics["splits"]:
             head = f"## {title} (`{split}`)" if markdown else f"{title} ({split})"
             parts += [head, "", split_table(metrics, split, markdown), ""]
+            if any("ci95" in m for m in metrics["splits"][split].values()):
+                sub = "95 % intervals, test instances and scenes resampled"
+                parts += [f"### {sub[0].upper()}{sub[1:]}" if markdown else f"{sub[0].upper()}{sub[1:]}", "",
+                          interval_table(metrics, split, markdown), ""]
     paired = metrics.get("paired")
     if paired and paired.get("estimators"):
         head = f"grasp success vs {paired['reference']}, paired over identical (scene, object) trials"
@@ -104,6 +128,8 @@ def report(metrics: dict, markdown: bool = False) -> str:
             "over 20 rotations about y. rot° / trans cm: mean errors over records with both a ground truth and "
             "a prediction (the same under both protocols). R10°5cm: percent of ground truths whose own prediction "
             "is within 10°/5 cm (per category, then averaged), the 10°5cm AP a perfect ranking would reach. "
-            "Grasp: success rate with its Wilson 95 % interval.")
+            "Grasp: success rate with its Wilson 95 % interval; paired: the difference, its paired-bootstrap "
+            "95 % interval and half-width (± pp). Table I intervals resample test instances (within category) "
+            "and scenes, not only objects (eval.pose_intervals, protocol `all`).")
     parts.append(("_" + note + "_") if markdown else note)
     return "\n".join(parts) + "\n"

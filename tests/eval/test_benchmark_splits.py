@@ -36,6 +36,8 @@ def test_splits_with_an_object_count_write_timed_records_and_a_summary(tmp_path)
     assert summary["splits"]["mug"]["oracle_5mm_5deg"]["10deg5cm"] == 100.0
     assert summary["timings"]["mug"]["stereopose"]["network_ms_per_object"] > 0
     assert (out / "summary.md").read_text().count("| mug |") == 3
+    interval = summary["splits"]["mug"]["stereopose"]["ci95"]["3D25"]  # instances and scenes resampled
+    assert f"[{interval['low']:.1f}, {interval['high']:.1f}]" in (out / "summary.md").read_text()
     assert json.loads((out / "mug" / "config.json").read_text())["objects"] == 2
     assert main(argv) == 0  # everything done: nothing re-rendered, nothing duplicated
     assert len(read_records(out / "mug" / "records.jsonl")) == len(records)

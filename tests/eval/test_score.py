@@ -100,12 +100,12 @@ def test_curves_of_hand_built_records():
 
 def test_metrics_schema_is_exact():
     m = json.loads(json.dumps(score_records(hand_records()), allow_nan=False))
-    assert set(m) <= {"protocol", "splits", "per_category", "latency", "paired"} and m["protocol"] == "all"
+    assert set(m) <= {"protocol", "splits", "per_category", "latency", "paired", "intervals"} and m["protocol"] == "all"
     assert set(m["splits"]) == set(SPLITS)
     for split, rows in m["splits"].items():
         assert set(rows) == {"a", "stereopose"}
         for row in rows.values():
-            assert set(row) == set(COLUMNS)          # grasps recorded everywhere here
+            assert set(row) == set(COLUMNS) | {"ci95"}          # grasps recorded everywhere here
             for c in AP_COLUMNS:
                 assert isinstance(row[c], float) and 0 <= row[c] <= 100
             for c in ("rot_err_deg", "trans_err_cm"):
