@@ -36,19 +36,24 @@ def run_categories(args: argparse.Namespace, counts: list[int], render: tuple,
                    report_lines: Callable[[str, dict], list[str]], result: dict, out: Path, title: str) -> dict:
     """The loop of every diagnosis command (`studies.stereopose.diagnose`, `studies.baselines.diagnose_points`,
     `studies.baselines.diagnose_keypose`; options from `scene_cache.add_scene_arguments`): for each
-    of args.categories, env scenes of that category alone from the scene cache (ground-truth maps
-    rendered, so all diagnoses share one cache), records_of(obs, info) per scene (the skipped
+    of args.categories, env scenes of that category alone (or, with args.scenes 'mixed', scenes of
+    every category, as the benchmark draws them; `scene_cache.SCENE_KINDS`) from the scene cache
+    (ground-truth maps rendered, so all diagnoses share one cache), records_of(obs, info) per scene
+    (info's 'objects' only those of the category) (the skipped
     objects marked 'skipped') up to its count of `counts`, summarised and printed; then `result`
     (with 'categories' and 'wall_s'; 'checkpoint' named in the header) written to `out` as JSON
     and markdown."""
-    from studies.scene_cache import SceneSource, scene_records
+    from studies.scene_cache import SceneSource, only_category, scene_categories, scene_records
 
     start = time.perf_counter()
     result["categories"], lines = {}, []
+    kind = getattr(args, "scenes", "single")
+    result["scenes"] = kind
     for category, n in zip(args.categories, counts):
-        source = SceneSource(args.split, (category,), args.seed, tuple(args.image_size), args.spp,
-                             ground_truth_maps=True, render=render)
-        records, settings = scene_records(source, n, args.max_scenes, records_of)
+        source = SceneSource(args.split, scene_categories(kind, category), args.seed, tuple(args.image_size),
+                             args.spp, ground_truth_maps=True, render=render)
+        records, settings = scene_records(source, n, args.max_scenes,
+                                          lambda obs, info, c=category: records_of(obs, only_category(info, c)))
         measured = [r for r in records if "skipped" not in r]
         summary = {**summarize(measured), "skipped": len(records) - len(measured)}
         result["categories"][category] = {"summary": summary, "render": settings, "records": records}

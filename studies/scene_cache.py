@@ -34,6 +34,22 @@ env scenes use SeedSequence(one 32-bit word), whose generator equals that only f
 scene 0 (and the env also samples object counts differently), so validation scenes are not
 training scenes; the stream also differs from the benchmark's and the diagnosis' (seed 0)."""
 OBJECT_KEYS = ("slot", "category", "instance", "R", "t", "extents", "handle_visible", "visible_fraction", "pixels")
+SCENE_KINDS = ("single", "mixed")
+"""--scenes: 'single', scenes of the measured category alone; 'mixed', scenes drawn as the
+benchmark draws them (eval.bench.config: all categories, 1-4 objects each), of which the objects
+of the measured category are measured."""
+
+
+def scene_categories(kind: str, category: str) -> tuple[str, ...]:
+    """The categories the scenes of kind `kind` (SCENE_KINDS) are drawn from when `category` is measured."""
+    if kind not in SCENE_KINDS:
+        raise ValueError(f"scene kind must be one of {SCENE_KINDS}, got {kind!r}")
+    return (category,) if kind == "single" else tuple(CATEGORIES)
+
+
+def only_category(info: dict, category: str) -> dict:
+    """`info` with only the objects of `category` in 'objects' (the others stay in the images and masks)."""
+    return {**info, "objects": [o for o in info["objects"] if o["category"] == category]}
 
 
 def scene_seed(seed: int, index: int) -> int:
@@ -218,12 +234,13 @@ def load_scene(path: Path) -> tuple[dict, dict]:
 
 def add_scene_arguments(parser: argparse.ArgumentParser, categories: list[str]) -> None:
     """The diagnosis commands' options: --split, --categories (default `categories`), --objects,
-    --seed, the render options (`add_render_arguments`), --min-pixels, --max-scenes, --threads and --device."""
+    --seed, --scenes, the render options (`add_render_arguments`), --min-pixels, --max-scenes, --threads and --device."""
     parser.add_argument("--split", default="test", choices=("train", "test"))
     parser.add_argument("--categories", nargs="+", default=categories, choices=list(CATEGORIES))
     parser.add_argument("--objects", type=int, nargs="+", default=[60],
                         help="objects per category: one count for all, or one per --categories entry")
     parser.add_argument("--seed", type=int, default=0, help="scene seed stream")
+    add_kind_argument(parser)
     add_render_arguments(parser)
     parser.add_argument("--min-pixels", type=int, default=100)
     parser.add_argument("--max-scenes", type=int, default=2000, help="give up on a category after this many scenes")
@@ -233,11 +250,12 @@ def add_scene_arguments(parser: argparse.ArgumentParser, categories: list[str]) 
 
 def add_validation_arguments(parser: argparse.ArgumentParser) -> None:
     """The validation commands' options: --split (must be train), --categories, --objects, --seed
-    (default VALIDATION_SEED), the render options, --min-pixels, --max-scenes, --threads, --device."""
+    (default VALIDATION_SEED), --scenes, the render options, --min-pixels, --max-scenes, --threads, --device."""
     parser.add_argument("--split", default="train", help="must be 'train': choices are never made on test")
     parser.add_argument("--categories", nargs="+", default=list(CATEGORIES), choices=list(CATEGORIES))
     parser.add_argument("--objects", type=int, default=100, help="validation objects per category")
     parser.add_argument("--seed", type=int, default=VALIDATION_SEED, help="validation scene seed stream")
+    add_kind_argument(parser)
     add_render_arguments(parser)
     parser.add_argument("--min-pixels", type=int, default=100)
     parser.add_argument("--max-scenes", type=int, default=2000)
@@ -251,6 +269,13 @@ def check_validation_arguments(parser: argparse.ArgumentParser, args: argparse.N
         parser.error(f"--split must be 'train' (validation scenes of train-split instances), got {args.split!r}")
     if args.objects < 1:
         parser.error("--objects must be >= 1")
+
+
+def add_kind_argument(parser: argparse.ArgumentParser) -> None:
+    """--scenes single|mixed (SCENE_KINDS)."""
+    parser.add_argument("--scenes", default="single", choices=SCENE_KINDS,
+                        help="'single': scenes of the measured category alone (default); 'mixed': scenes drawn "
+                             "as the benchmark draws them (all categories, 1-4 objects), its objects of the category")
 
 
 def add_render_arguments(parser) -> None:

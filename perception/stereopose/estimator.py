@@ -34,7 +34,7 @@ from perception.stereopose.preprocess import (nearest_source_index, normalize_rg
                                               sample_mask_pixels)
 from perception.stereopose.pose_score import pose_score
 from perception.stereopose.solver import solve
-from perception.stereopose.solver_geometry import extents_mode_for
+from perception.stereopose.solver_geometry import extents_mode_for, mug_box
 from perception.stereopose.solver_types import PoseSolution, SolveFailure, SolverConfig, StereoCorrespondences
 from perception.stereopose.yaw import CANONICAL_CATEGORY, decanonicalise, decode_yaw
 
@@ -115,7 +115,7 @@ def prepare_object(obs: Observation, slot: int, category: str, config: StereoPos
 
 @torch.inference_mode()
 def predict_nocs(model: StereoPoseNet, crops: list[ObjectCrop], device: torch.device) -> dict[str, np.ndarray]:
-    """One forward pass over all crops: '{view}_{surface}' (B, M, 3), 'reconstruction' (B, N, 3) and,
+    """One forward pass over all crops: '{view}_{surface}' (B, M, 3), 'reconstruction' and 'prior' (B, N, 3) and,
     with the yaw head, 'yaw_logits' (B, K)."""
     def stack(arrays) -> torch.Tensor:
         return torch.from_numpy(np.stack(arrays)).to(device)
@@ -123,7 +123,7 @@ def predict_nocs(model: StereoPoseNet, crops: list[ObjectCrop], device: torch.de
     out = model(stack([c.rgb[0] for c in crops]), stack([c.rgb[1] for c in crops]),
                 stack([pixels_to_uv(c.pixels[0]) for c in crops]), stack([pixels_to_uv(c.pixels[1]) for c in crops]),
                 stack([np.int64(CATEGORIES.index(c.category)) for c in crops]))
-    keys = [f"{v}_{s}" for v in VIEWS for s in model.surfaces] + ["reconstruction"]
+    keys = [f"{v}_{s}" for v in VIEWS for s in model.surfaces] + ["reconstruction", "prior"]
     keys += ["yaw_logits"] if "yaw_logits" in out else []
     return {k: out[k].float().cpu().numpy() for k in keys}
 
@@ -144,7 +144,7 @@ def correspondences(crop: ObjectCrop, nocs: dict[str, np.ndarray], b: int, obs: 
         views["left"][0], views["right"][0], surface("left", "front"), surface("right", "front"), obs.K,
         obs.baseline, crop.category, surface("left", "back") if back else None,
         surface("right", "back") if back else None, shape=nocs["reconstruction"][b],
-        pixel_scale=crop.boxes[0].size / crop_size)
+        pixel_scale=crop.boxes[0].size / crop_size, prior=nocs["prior"][b] if "prior" in nocs else None)
 
 
 class StereoPoseEstimator(PoseEstimator):
@@ -223,6 +223,8 @@ class StereoPoseEstimator(PoseEstimator):
         yaw, confidence = decode_yaw(net.nocs["yaw_logits"][b])
         mode = extents_mode_for(CANONICAL_CATEGORY, config.extents_from)
         result = decanonicalise(result, yaw, net.nocs["reconstruction"][b], mode, config.extents_trim)
+        result.extents = mug_box(result.extents, net.nocs.get("prior", [None] * (b + 1))[b], result.scale,
+                                 config.mug_extents)
         result.info["yaw_confidence"] = confidence
         if config.mode == "decoupled":  # scores may weigh the classifier's confidence (pose_score)
             result.score = pose_score(result.info, config.score)

@@ -10,7 +10,10 @@ back maps separately, sub-pixel refined, rows checked) and triangulate them from
 (2) the NOCS scale s is the median ratio of camera-space to NOCS-space distances over many pairs;
 (3) R, t by PnP + RANSAC on left pixels <-> s (q - 0.5) from the front and back maps; (4) t is
 scaled along its ray so the matched points' mean depth under the pose equals their triangulated
-mean depth; the extents are s times the box of the reconstructed shape. Umeyama mode replaces
+mean depth; the extents are s times the box of the reconstructed shape (a mug's optionally with
+the category prior's, `SolverConfig.mug_extents`). Optionally (`SolverConfig.axis_refine`, not
+the paper's), R is turned between (3) and (4) so its axis agrees with the triangulated matches
+(`solver_axis`). Umeyama mode replaces
 (2)-(4) by a RANSAC similarity fit of the triangulated points to their NOCS. Every failure
 (too few points or matches, degenerate geometry, PnP failure, an implausible or non-finite
 result) gives a `SolveFailure` with a reason instead of a pose.
@@ -23,8 +26,9 @@ import numpy as np
 
 from perception.stereopose.pose_score import (axis_agreement, pose_score, triangulation_inlier_ratio,
                                               view_inlier_ratio)
+from perception.stereopose.solver_axis import align_axis, stereo_y_axis
 from perception.stereopose.solver_error import SolverError
-from perception.stereopose.solver_geometry import (depth_rescale_factor, extents_mode_for, is_rotation,
+from perception.stereopose.solver_geometry import (depth_rescale_factor, extents_mode_for, is_rotation, mug_box,
                                                    robust_scale, shape_extents, spread_ratio, triangulate_rectified)
 from perception.stereopose.solver_matching import match_views
 from perception.stereopose.solver_pnp import solve_pnp_ransac
@@ -163,6 +167,8 @@ def finish(R: np.ndarray, t: np.ndarray, s: float, score: float, data: StereoCor
     else:
         shape = np.concatenate([q for _, ql, qr in _surfaces(data, True) for q in (ql, qr)])
     extents = shape_extents(shape, s, extents_mode_for(data.category, config.extents_from), config.extents_trim)
+    if data.category == "mug":
+        extents = mug_box(extents, data.prior, s, config.mug_extents)
     if not (is_rotation(R, 1e-6) and np.all(np.isfinite(t)) and np.all(np.isfinite(extents)) and np.isfinite(score)):
         raise SolverError("non-finite result: the pose or the extents are not finite, or R is improper")
     if np.any(extents <= 0):
@@ -170,6 +176,27 @@ def finish(R: np.ndarray, t: np.ndarray, s: float, score: float, data: StereoCor
     if t[2] <= 0:
         raise SolverError("implausible pose: the object is behind the camera")
     return PoseSolution(R, t, float(s), extents, float(score), info)
+
+
+def refine_axis(R: np.ndarray, tri: Triangulated, s: float, data: StereoCorrespondences, config: SolverConfig,
+                info: dict) -> np.ndarray:
+    """R turned so its axis agrees with the triangulated matches (config.axis_refine, `solver_axis`);
+    R itself for 'none', another category, no usable axis or a turn above axis_refine_max_deg."""
+    if config.axis_refine == "none" or data.category not in config.refined_categories:
+        return R
+    if config.axis_refine == "stereo_y":
+        axis = stereo_y_axis(tri.points, tri.nocs, s)
+    else:
+        try:
+            axis = ransac_similarity(tri.nocs - 0.5, tri.points, np.random.default_rng(config.seed),
+                                     config.umeyama_iterations, config.umeyama_sample, config.umeyama_inlier_factor,
+                                     config.umeyama_min_inlier_ratio).R[:, 1]
+        except SimilarityError:
+            axis = None
+    refined, turn = align_axis(R, axis)
+    used = axis is not None and turn <= config.axis_refine_max_deg
+    info.update(axis_turn_deg=turn if axis is not None else None, axis_refined=bool(used))
+    return refined if used else R
 
 
 def solve_decoupled(data: StereoCorrespondences, config: SolverConfig, info: dict | None = None) -> PoseSolution:
@@ -185,16 +212,17 @@ def solve_decoupled(data: StereoCorrespondences, config: SolverConfig, info: dic
     t = pnp.t
     info.update(pnp_points=len(uv), pnp_inliers=int(pnp.inliers.sum()), pnp_rms_px=pnp.rms_px,
                 pnp_inlier_ratio=float(pnp.inliers.mean()))
+    R = refine_axis(pnp.R, tri, s, data, config, info)
     if config.depth_rescale:
-        k = depth_rescale_factor(tri.points, tri.nocs, pnp.R, pnp.t, s, config.rescale_trim)
+        k = depth_rescale_factor(tri.points, tri.nocs, R, pnp.t, s, config.rescale_trim)
         info.update(rescale=float(k))
         if not np.isfinite(k) or abs(k - 1.0) > config.max_rescale:
             raise SolverError(f"depth rescale failed: factor {k:.3g} is inconsistent with the PnP pose "
                               f"(|k - 1| > {config.max_rescale})")
         t = k * pnp.t
     if config.score_signals or config.score != "pnp_inliers":
-        info.update(consistency_signals(data, config, tri, pnp.R, t, s))
-    return finish(pnp.R, t, s, pose_score(info, config.score), data, config, info)
+        info.update(consistency_signals(data, config, tri, R, t, s))
+    return finish(R, t, s, pose_score(info, config.score), data, config, info)
 
 
 def solve_umeyama(data: StereoCorrespondences, config: SolverConfig, info: dict | None = None) -> PoseSolution:

@@ -106,6 +106,21 @@ def shape_extents(shape_nocs: np.ndarray, scale: float, mode: str = "span", trim
     return scale * size
 
 
+MUG_EXTENTS = ("reconstruction", "prior", "larger")
+
+
+def mug_box(extents: np.ndarray, prior: np.ndarray | None, scale: float, choice: str) -> np.ndarray:
+    """A mug's extents (3,) from the reconstruction's `extents` and the category mean prior's NOCS
+    points (N, 3) at NOCS scale `scale`: `choice` 'reconstruction' keeps `extents`, 'prior' gives the
+    prior's span box, 'larger' the per-axis maximum of both; `extents` is kept without a prior."""
+    if choice not in MUG_EXTENTS:
+        raise ValueError(f"unknown mug extents {choice!r}; expected one of {MUG_EXTENTS}")
+    if choice == "reconstruction" or prior is None:
+        return extents
+    box = shape_extents(prior, scale, "span")
+    return box if choice == "prior" else np.maximum(extents, box)
+
+
 def spread_ratio(points: np.ndarray) -> np.ndarray:
     """Singular values of the centred points (P, D) over the largest one, (D,) descending
     (all zeros for fewer than two distinct points): a flatness / collinearity measure."""

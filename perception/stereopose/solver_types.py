@@ -93,6 +93,18 @@ class SolverConfig:
     from stray reconstruction points."""
     extents_trim: float = 0.02
     """Quantile cut of 'trimmed' extents (ignored by the other modes)."""
+    mug_extents: str = "reconstruction"
+    """A mug's box, one of `solver_geometry.MUG_EXTENTS`: 'reconstruction', the box of the
+    reconstructed shape (extents_from); 'prior', the box of the category's mean prior at the
+    solved scale; 'larger', per axis the larger of the two (the prior always has its handle, which
+    a reconstruction that hedges the handle's direction leaves short)."""
+    axis_refine: str = "none"
+    """Decoupled mode: turn PnP's rotation so its axis (NOCS y) agrees with the triangulated
+    matches, one of `solver_axis.AXIS_REFINES` ('none': the paper's pipeline)."""
+    axis_refine_max_deg: float = 180.0
+    """A refined axis farther than this from PnP's (deg) is not used."""
+    axis_refine_categories: str = "bottle,cup,mug"
+    """Comma-separated categories whose axis is refined (the others keep PnP's)."""
     seed: int = 0
     """Seed of the solver's own generator (pair sampling, Umeyama RANSAC)."""
     score: str = "stereo_yaw"
@@ -116,6 +128,17 @@ class SolverConfig:
 
         if self.extents_from not in EXTENTS_MODES:
             raise ValueError(f"SolverConfig.extents_from must be one of {EXTENTS_MODES}, got {self.extents_from!r}")
+        from perception.stereopose.solver_axis import AXIS_REFINES
+        from perception.stereopose.solver_geometry import MUG_EXTENTS
+
+        if self.mug_extents not in MUG_EXTENTS:
+            raise ValueError(f"SolverConfig.mug_extents must be one of {MUG_EXTENTS}, got {self.mug_extents!r}")
+        if self.axis_refine not in AXIS_REFINES:
+            raise ValueError(f"SolverConfig.axis_refine must be one of {AXIS_REFINES}, got {self.axis_refine!r}")
+        unknown = sorted(set(self.refined_categories) - set(CATEGORIES))
+        if unknown:
+            raise ValueError(f"SolverConfig.axis_refine_categories names unknown categories {unknown}; "
+                             f"expected some of {', '.join(CATEGORIES)}")
         if not 0.0 <= self.extents_trim < 0.5:
             raise ValueError(f"SolverConfig.extents_trim must be in [0, 0.5), got {self.extents_trim}")
         if self.match_max_nocs <= 0 or self.scale_min_nocs < 0:
@@ -128,6 +151,11 @@ class SolverConfig:
         if not self.score_tol_nocs > 0:
             raise ValueError(f"SolverConfig.score_tol_nocs must be > 0, got {self.score_tol_nocs}")
 
+    @property
+    def refined_categories(self) -> tuple[str, ...]:
+        """The categories of axis_refine_categories."""
+        return tuple(c.strip() for c in self.axis_refine_categories.split(",") if c.strip())
+
 
 @dataclass
 class StereoCorrespondences:
@@ -136,7 +164,8 @@ class StereoCorrespondences:
     left_uv (n, 2), right_uv (m, 2): full-image (u, v); left_front (n, 3), right_front (m, 3) and
     optionally left_back / right_back: NOCS at those pixels; K (3, 3) shared intrinsics;
     baseline (m); shape (N, 3): NOCS points of the object's reconstructed shape (the network's
-    P'), used for the extents (None: the union of the observed NOCS points).
+    P'), used for the extents (None: the union of the observed NOCS points); prior (N', 3): the
+    category's mean prior in NOCS (SolverConfig.mug_extents; None: not used).
     """
 
     left_uv: np.ndarray
@@ -151,6 +180,7 @@ class StereoCorrespondences:
     shape: np.ndarray | None = None
     pixel_scale: float = 1.0
     """Full-image pixels per sampled-grid pixel (crop size / S); scales the pixel tolerances."""
+    prior: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.category not in CATEGORIES:
@@ -180,10 +210,13 @@ class StereoCorrespondences:
         self.pixel_scale = float(self.pixel_scale)
         if not np.isfinite(self.pixel_scale) or self.pixel_scale <= 0:
             raise ValueError(f"pixel_scale must be a positive number, got {self.pixel_scale}")
-        if self.shape is not None:
-            self.shape = np.asarray(self.shape, np.float64)
-            if self.shape.ndim != 2 or self.shape.shape[1] != 3:
-                raise ValueError(f"shape must be (N, 3), got {self.shape.shape}")
+        for name in ("shape", "prior"):
+            points = getattr(self, name)
+            if points is not None:
+                points = np.asarray(points, np.float64)
+                if points.ndim != 2 or points.shape[1] != 3:
+                    raise ValueError(f"{name} must be (N, 3), got {points.shape}")
+                setattr(self, name, points)
 
     @property
     def has_back(self) -> bool:

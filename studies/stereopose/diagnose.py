@@ -1,9 +1,13 @@
 """Why StereoPose fails where it fails: network NOCS against the truth, solver ceilings.
 
     python -m studies.stereopose.diagnose --checkpoint DIR --split test --categories mug bottle \
-        --objects 60 30 [--seed 0] [--out results/stereopose_diagnose/diagnose.json] [--threads 1]
+        --objects 60 30 [--seed 0] [--scenes single|mixed] [--out results/stereopose_diagnose/diagnose.json] \
+        [--threads 1]
 
-Per category, env scenes of that category alone (seed stream --seed, rendered once and cached
+Per category, env scenes of that category alone (--scenes single, the default) or scenes drawn
+as the benchmark draws them (--scenes mixed: every category, 1-4 objects; the objects of the
+category are measured) (seed stream --seed; for validation scenes of train instances
+--split train --seed 130013, `scene_cache.VALIDATION_SEED`; rendered once and cached
 under $TGRASP_CACHE_DIR/stereopose_scenes/; rendered as the checkpoint's render_settings.json
 records unless --render-as env, --spp and --render FIELD=VALUE override) are taken in order
 until --objects objects (one count, or one per category) with >= --min-pixels first-hit pixels
@@ -22,7 +26,11 @@ and written to JSON (with every per-object record and the render settings):
   quantiles, fraction rejected by the solver's max_rescale);
 - with a yaw-head checkpoint (view-canonical mugs, perception.stereopose.yaw): the figures above
   in the canonical frame, the yaw classifier's error, and 'network_final', the estimator's pose
-  (canonical solve turned back by the classifier) against the object's own.
+  (canonical solve turned back by the classifier) against the object's own;
+- context (`diagnose_context`, `diagnose_groups`): per object the fraction of its crops' pixels
+  that belong to other instances, its visible fraction and its tilt; the estimator's 10 deg / 5 cm,
+  NOCS MAE, x-z spread, |yaw| and yaw-classifier error per pose (upright / tipped), occlusion and
+  crop-content group.
 """
 from __future__ import annotations
 
@@ -35,6 +43,7 @@ import numpy as np
 
 from studies.harness import evaluated_objects, fmt, object_counts, run_categories
 from studies.scene_cache import add_scene_arguments
+from studies.stereopose.diagnose_groups import estimator_pose, group_figures, group_lines
 from studies.stereopose.diagnose_stats import distribution, fraction
 from studies.stereopose.overrides import parse_overrides
 
@@ -50,7 +59,8 @@ def yaw_figures(records: list[dict]) -> dict:
 
 def summarize_category(records: list[dict], max_rescale: float) -> dict:
     """The printed figures of one category's per-object records."""
-    out: dict = {"objects": len(records)}
+    out: dict = {"objects": len(records),
+                 "estimator_within_10deg_5cm": fraction(estimator_pose(r)["within_10deg_5cm"] for r in records)}
     for surface in ("front", "back"):
         mae = np.array([r[f"mae_{surface}"] for r in records], float)
         out[f"nocs_mae_{surface}"] = dict(zip("xyz", np.nanmean(mae, axis=0).tolist())) if len(mae) else None
@@ -83,12 +93,14 @@ def summarize_category(records: list[dict], max_rescale: float) -> dict:
         if not r["network"]["solved"]:
             reasons[r["network"]["reason"]] = reasons.get(r["network"]["reason"], 0) + 1
     out["network"]["failure_reasons"] = reasons
+    out["groups"] = group_figures(records)
     return out
 
 
 def report_lines(category: str, s: dict) -> list[str]:
     """Human-readable lines of one category's summary."""
-    lines = [f"== {category}: {s['objects']} objects"]
+    lines = [f"== {category}: {s['objects']} objects; the estimator's poses within 10deg/5cm "
+             f"{fmt(s['estimator_within_10deg_5cm'], 3)}"]
     for surface in ("front", "back"):
         m = s[f"nocs_mae_{surface}"] or {}
         lines.append(f"  NOCS MAE {surface:5s}  x {fmt(m.get('x'))}  y {fmt(m.get('y'))}  z {fmt(m.get('z'))}")
@@ -115,11 +127,12 @@ def report_lines(category: str, s: dict) -> list[str]:
                  f" q90 {fmt(k['q90'])}); rejected by |k-1| > {k['max_rescale']}: {k['rejected']} of {k['n']}"
                  f" ({fmt(k['fraction_rejected'], 2)})")
     lines.append(f"  network failures: {s['network']['failure_reasons']}")
-    return lines
+    return lines + group_lines(s["groups"])
 
 
 def diagnose_scene(estimator, obs_dict: dict, info: dict, min_pixels: int) -> list[dict]:
     """Records of the evaluated objects of one scene (info with 'maps'), in slot order."""
+    from studies.stereopose.diagnose_context import context_record
     from studies.stereopose.diagnose_objects import diagnose_object
     from perception import Observation
     from perception.stereopose.yaw import CANONICAL_CATEGORY
@@ -136,8 +149,11 @@ def diagnose_scene(estimator, obs_dict: dict, info: dict, min_pixels: int) -> li
         b = by_slot[o["slot"]]
         data = estimator.correspondences_of(obs, net, b, use_back=True)
         canonical = "yaw_logits" in net.nocs and o["category"] == CANONICAL_CATEGORY
-        records.append(diagnose_object(data, o, info["maps"], replace(estimator.solver_config, score_signals=True),
-                                       canonical, estimator.solve_crop(obs, net, b) if canonical else None))
+        record = diagnose_object(data, o, info["maps"], replace(estimator.solver_config, score_signals=True),
+                                 canonical, estimator.solve_crop(obs, net, b) if canonical else None)
+        record.update(context_record(o, net.crops[b].boxes, (obs.instance_mask, obs.instance_mask_right),
+                                     obs_dict["T_world_camera"]))
+        records.append(record)
     return records
 
 
@@ -164,6 +180,7 @@ def main(argv: list[str] | None = None) -> dict:
                                      args.render_as == "trained")
     result: dict = {"command": "python -m studies.stereopose.diagnose " + " ".join(argv or sys.argv[1:]),
                     "checkpoint": str(estimator.checkpoint), "split": args.split, "seed": args.seed,
+                    "scenes": args.scenes,
                     "solver": {k: v for k, v in vars(estimator.solver_config).items()}}
     return run_categories(args, counts, render, lambda obs, info: diagnose_scene(estimator, obs, info, args.min_pixels),
                           lambda measured: summarize_category(measured, estimator.solver_config.max_rescale),

@@ -2,10 +2,12 @@
 
     python -m studies.stereopose.validate --split train --categories bottle cup mug --objects 100 \
         --grid max_rescale=0.2,0.3,0.5,1.0 [--grid FIELD=V1,V2 ...] [--seed 130013] \
-        [--out results/stereopose_validation] [--checkpoint DIR] [--threads 1]
+        [--scenes single|mixed] [--out results/stereopose_validation] [--checkpoint DIR] [--threads 1]
 
 Validation scenes are env scenes of *train-split instances* (never test) from the seed stream
-`scene_cache.VALIDATION_SEED`, not the training crops' stream; one env per category, scenes in
+`scene_cache.VALIDATION_SEED`, not the training crops' stream; one env per category (--scenes
+single, scenes of that category alone) or scenes drawn as the benchmark draws them (--scenes
+mixed: every category, 1-4 objects, of which the category's objects are measured), scenes in
 order until --objects objects with >= --min-pixels first-hit pixels in both views. Renders are
 cached (scene_cache) and made as the checkpoint was trained (its render_settings.json; --render-as
 env for the env's defaults; --spp / --render override), the network runs once per scene, and
@@ -14,7 +16,8 @@ re-solves every object.
 
 Per grid point and pose score (`pose_score.SCORES`): AP of the Table I columns (3D25, 3D50,
 10deg5cm, 10deg10cm; eval.ap, per category, then the mean over categories) and the recall at
-10deg5cm (the AP a perfect ranking would reach). Choices, in this order:
+10deg5cm (the AP a perfect ranking would reach), and the predicted extents over the true ones
+per axis (median, q10; x is a mug's handle axis). Choices, in this order:
 1. the score: at the default thresholds, the one with the smallest mean recall - AP gap at 10deg5cm;
 2. the thresholds: with that score, by the mean over categories and Table I columns: of the grid
    points within --tolerance (1.0) AP points of the best, the one changing the fewest defaults.
@@ -89,6 +92,7 @@ def solve_record(result, o: dict, iou_fn) -> dict:
     signals["rescale"] = result.info.get("rescale")
     return {"solved": True, "rot_deg": rot, "trans_cm": trans, "solver_score": float(result.score),
             "iou3d": float(iou_fn(o["R"], o["t"], o["extents"], result.R, result.t, result.extents, symmetric)),
+            "extents_ratio": (np.asarray(result.extents, float) / np.asarray(o["extents"], float)).tolist(),
             "signals": signals}
 
 
@@ -117,12 +121,22 @@ def ap_table(rows: list[dict], score: str, rank=ranking_score) -> dict:
         entry = {c: 100 * average_precision(scores, tp[c], len(sel)) for c in COLUMNS}
         entry["recall_10deg5cm"] = 100 * sum(tp["10deg5cm"]) / len(sel)
         entry["gap_10deg5cm"] = entry["recall_10deg5cm"] - entry["10deg5cm"]
+        entry["extents_ratio"] = extents_ratio_figures(solved)
         entry.update(objects=len(sel), solved=len(solved))
         out[category] = entry
     cats = list(out)
     out["mean"] = {k: float(np.mean([out[c][k] for c in cats])) for k in (*COLUMNS, "recall_10deg5cm", "gap_10deg5cm")}
     out["mean"]["table_mean"] = float(np.mean([out["mean"][c] for c in COLUMNS]))
     return out
+
+
+def extents_ratio_figures(solved: list[dict]) -> dict:
+    """Predicted over true extents per axis of the solved rows that carry 'extents_ratio': {axis: {median, q10}}."""
+    ratios = np.array([r["extents_ratio"] for r in solved if "extents_ratio" in r], float).reshape(-1, 3)
+    if not len(ratios):
+        return {a: {"median": None, "q10": None} for a in "xyz"}
+    return {a: {"median": float(np.median(ratios[:, i])), "q10": float(np.quantile(ratios[:, i], 0.1))}
+            for i, a in enumerate("xyz")}
 
 
 def changed_fields(point: str, default_point: str) -> int:
@@ -146,10 +160,13 @@ def choose(tables: dict[str, dict[str, dict]], default_point: str, default_score
 
 
 def collect(estimator, category: str, objects: int, seed: int, image_size, spp, min_pixels: int,
-            points: list[dict], max_scenes: int, render: tuple = ()) -> tuple[dict[str, list[dict]], dict]:
-    """Per grid point, one record per validation object of `category`; and the render settings."""
+            points: list[dict], max_scenes: int, render: tuple = (),
+            kind: str = "single") -> tuple[dict[str, list[dict]], dict]:
+    """Per grid point, one record per validation object of `category` in scenes of `kind`
+    (scene_cache.SCENE_KINDS); and the render settings. Scenes are cached with their ground-truth
+    maps, so the diagnosis reads the same renders."""
     from eval.iou import iou_3d
-    from studies.scene_cache import SceneSource, scan_scenes
+    from studies.scene_cache import SceneSource, only_category, scan_scenes, scene_categories
     from perception import Observation
 
     def iou_fn(Rg, tg, eg, Rp, tp, ep, sym):
@@ -165,7 +182,7 @@ def collect(estimator, category: str, objects: int, seed: int, image_size, spp, 
         net = estimator.run_network(obs)
         by_slot = {c.slot: b for b, c in enumerate(net.crops)}
         before = count
-        for o in evaluated_objects(obs_dict, info, min_pixels):
+        for o in evaluated_objects(obs_dict, only_category(info, category), min_pixels):
             if count >= objects:
                 break
             count += 1
@@ -179,8 +196,9 @@ def collect(estimator, category: str, objects: int, seed: int, image_size, spp, 
                 out[name].append({**base, **solve_record(result, o, iou_fn)})
         return count - before
 
-    settings = scan_scenes(SceneSource("train", (category,), seed, tuple(image_size), spp, render=render),
-                           objects, max_scenes, per_scene)
+    source = SceneSource("train", scene_categories(kind, category), seed, tuple(image_size), spp,
+                         ground_truth_maps=True, render=render)
+    settings = scan_scenes(source, objects, max_scenes, per_scene)
     return out, settings
 
 
@@ -202,6 +220,18 @@ def markdown(tables: dict, score: str, point: str, default_point: str, default_s
         cells = [f"{row[c]['10deg5cm']:.1f} / {row[c]['recall_10deg5cm']:.1f} / {row[c]['3D25']:.1f}"
                  for c in row if c != "mean"]
         lines.append(f"| {p} | {row['mean']['table_mean']:.1f} | " + " | ".join(cells) + " |")
+    categories = [c for c in tables[point][score] if c != "mean"]
+    lines += ["", f"## Grid with score `{score}` (per category: AP 3D50 / AP 10deg10cm / predicted over true "
+              "x extent, median (q10))", "", "| grid point | " + " | ".join(categories) + " |",
+              "|---" * (1 + len(categories)) + "|"]
+    for p, t in tables.items():
+        row = t[score]
+        cells = []
+        for c in categories:
+            x = row[c].get("extents_ratio", {}).get("x", {})
+            ratio = "-" if x.get("median") is None else f"{x['median']:.2f} ({x['q10']:.2f})"
+            cells.append(f"{row[c]['3D50']:.1f} / {row[c]['10deg10cm']:.1f} / {ratio}")
+        lines.append(f"| {p} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -240,7 +270,7 @@ def main(argv: list[str] | None = None) -> dict:
     render = {}
     for category in args.categories:
         part, render[category] = collect(estimator, category, args.objects, args.seed, args.image_size, args.spp,
-                                         args.min_pixels, points, args.max_scenes, render_overrides)
+                                         args.min_pixels, points, args.max_scenes, render_overrides, args.scenes)
         for name, records in part.items():
             rows[name] += records
         print(f"{category}: {len(part[default_point])} objects from {render[category]['scenes']} scenes "
@@ -252,7 +282,8 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"chosen score: {score} (default {default.score}); chosen thresholds: {point} (default {default_point})")
     args.out.mkdir(parents=True, exist_ok=True)
     result = {"command": "python -m studies.stereopose.validate " + " ".join(argv if argv is not None else sys.argv[1:]),
-              "checkpoint": str(estimator.checkpoint), "seed": args.seed, "objects_per_category": args.objects,
+              "checkpoint": str(estimator.checkpoint), "seed": args.seed, "scenes": args.scenes,
+              "objects_per_category": args.objects,
               "solver_default": asdict(default), "grid": grid, "tolerance": args.tolerance,
               "chosen": {"score": score, "point": point},
               "default": {"score": default.score, "point": default_point}, "tables": tables, "render": render,
