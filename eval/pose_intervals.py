@@ -12,8 +12,7 @@ cell = μ + instance effect + scene effect + object noise, their variances are
 
 (I = σ²_instance / m, S = σ²_scene / s, E = σ²_object / n: the product weights count the object
 noise three times over a sparse crossed design), so the cell's variance I + S + E is estimated
-as 2 (V_instances + V_scenes) − V_both, at least max(V_instances, V_scenes)
-(`variance_components`). The interval is the estimate ± z·√(that variance), clipped to
+as 2 (V_instances + V_scenes) − V_both, with each part kept ≥ 0 (`variance_components`). The interval is the estimate ± z·√(that variance), clipped to
 [0, 100]. Spurious predictions (no ground truth, no instance) take their scene's weight only.
 Every estimator sees the same draws. A cell is recomputed on weighted records exactly as
 `eval.score` computes it on replicated ones (weighted precision and recall, tied scores one
@@ -186,11 +185,13 @@ def split_replicates(per_category: dict[str, dict[str, np.ndarray]], categories)
 
 def variance_components(v_both: float, v_instances: float, v_scenes: float) -> dict[str, float]:
     """{instance, scene, object, total} variance of a cell from its three bootstrap variances (see
-    the module docstring); each component at least 0, total at least max(v_instances, v_scenes)."""
-    obj = max(0.0, v_both - v_instances - v_scenes)
-    total = max(2.0 * (v_instances + v_scenes) - v_both, v_instances, v_scenes, 0.0)
-    return {"instance": max(0.0, v_instances - obj), "scene": max(0.0, v_scenes - obj), "object": obj,
-            "total": total}
+    the module docstring): object = V_both − V_instances − V_scenes, clipped to [0, min(V_instances,
+    V_scenes)]; instance = V_instances − object; scene = V_scenes − object; total = their sum,
+    2 (V_instances + V_scenes) − V_both where nothing is clipped."""
+    v_instances, v_scenes = max(0.0, v_instances), max(0.0, v_scenes)
+    obj = min(max(0.0, v_both - v_instances - v_scenes), v_instances, v_scenes)
+    parts = {"instance": v_instances - obj, "scene": v_scenes - obj, "object": obj}
+    return {**parts, "total": parts["instance"] + parts["scene"] + obj}
 
 
 def replicate_variances(replicates: dict[str, dict[str, np.ndarray]]) -> dict[str, dict[str, float]]:

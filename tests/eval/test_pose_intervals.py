@@ -97,11 +97,13 @@ def test_interval_widens_with_an_instance_effect_as_the_true_spread_does():
     assert np.mean(widths) == pytest.approx(true_half_width, rel=0.3)
 
 
-def test_variance_components_are_non_negative_and_bounded():
+def test_variance_components_are_non_negative_and_add_up():
     parts = variance_components(10.0, 4.0, 3.0)  # object noise 3: instance 1, scene 0
     assert parts == {"instance": 1.0, "scene": 0.0, "object": 3.0, "total": 4.0}
-    assert variance_components(1.0, 4.0, 3.0)["total"] == 13.0
-    assert variance_components(30.0, 4.0, 3.0)["total"] == 4.0  # at least max(V_instances, V_scenes)
+    assert variance_components(1.0, 4.0, 3.0)["total"] == 7.0  # no object part below V_inst + V_scene
+    assert variance_components(30.0, 4.0, 3.0) == {"instance": 1.0, "scene": 0.0, "object": 3.0, "total": 4.0}
+    parts = variance_components(12.0, 5.0, 4.0)  # nothing clipped: 2 (5 + 4) - 12
+    assert parts["total"] == 6.0 and parts["object"] == 3.0
 
 
 def _instanced(records):
