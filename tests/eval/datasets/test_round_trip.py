@@ -83,3 +83,12 @@ def test_stereopose_gives_the_direct_runs_records_and_the_oracle_scores_100(expo
     for column in ("3D25", "3D50", "10deg5cm", "10deg10cm"):
         assert metrics["oracle"][column] == 100.0
         assert metrics["stereopose"][column] == pytest.approx(direct_metrics["stereopose"][column], abs=1e-6)
+
+
+@pytest.mark.parametrize("args, message", [(["--scenes", "0"], "--scenes must be >= 1"),
+                                           (["--scenes", "1", "--image-size", "0", "0"], "image_size"),
+                                           (["--scenes", "1", "--categories", "vase"], "vase")])
+def test_bad_export_options_are_one_line_errors(tmp_path, capsys, args, message):
+    assert export_tod.main([*args, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and message in err and not (tmp_path / "out").exists()

@@ -122,6 +122,7 @@ def test_the_alignment_command_writes_the_table_the_reader_prefers(root, tmp_pat
     assert "error: " in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_the_benchmark_scores_tod_frames_and_stops_at_a_broken_one_keeping_the_rest(tmp_path, capsys):
     root = tmp_path / "data"
     fx.write_frame(root, frame="000003")
