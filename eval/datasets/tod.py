@@ -1,6 +1,6 @@
 """Reader of the TOD dataset layout (KeyPose's real stereo data) into the env's observations.
 
-Layout (one object per frame; KeyPose's README and data.proto):
+Layout (one object per frame; docs/tod.md):
 
     ROOT/<object>/texture_<i>_pose_<j>/data_params.pbtxt    DataParams: resx, resy, num_kp, camera
     ROOT/<object>/texture_<i>_pose_<j>/NNNNNN_L.png, _R.png  stereo RGB (left = reference)
