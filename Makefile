@@ -4,6 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.install-stamp
 LLVM   := $(VENV)/.llvm-stamp
+RAY    := $(VENV)/.ray-stamp
 JOBS   ?= 2
 # JOBS: worker processes of `make bench` (one per core).
 
@@ -23,11 +24,16 @@ $(LLVM): scripts/ensure_llvm.sh | $(PY)
 
 install: $(STAMP) $(LLVM)
 
+# the `ray` extra (pinned in pyproject.toml): test-all runs the benchmark on a local Ray instance
+$(RAY): pyproject.toml | $(STAMP)
+	$(PY) -m pip install --quiet -e '.[test,ray]'
+	touch $(RAY)
+
 # test: the fast tier (<= 5 min on 2 cores); test-all adds the end-to-end and slow tests (CI runs it).
 test: install
 	$(PY) -m pytest -q -m "not slow" --timeout 180
 
-test-all: install
+test-all: install $(RAY)
 	$(PY) -m pytest -q --timeout 900
 
 demo: install
@@ -38,11 +44,17 @@ demo: install
 # KeyPose, SPD and SGPA were trained on. DFNet (inside the _completed estimators) was trained on
 # 16-spp raw frames and kept after validation against two trained on this rendering
 # (results/dfnet_validation); its render_settings.json says so, and the benchmark warns.
-BENCH_SCENES ?= 40
+# BENCH_OBJECTS: test scenes are taken in order until this many objects are evaluated (the last
+# scene whole): 400 paired grasp trials per estimator pair, about 160 scenes (2.5 objects each,
+# 101 in the first 40), for a paired-difference 95 % half-width near 6.5 points where 40 scenes
+# gave 12.9. BENCH_SCENES: the most scenes to try.
+BENCH_OBJECTS ?= 400
+BENCH_SCENES ?= 200
 BENCH_RENDER ?=
 bench: install
 	$(PY) -m eval.benchmark --estimators stereopose spd_completed sgpa_completed keypose oracle \
-		--split test --scenes $(BENCH_SCENES) --workers $(JOBS) $(BENCH_RENDER) --out out/bench
+		--split test --objects $(BENCH_OBJECTS) --scenes $(BENCH_SCENES) --workers $(JOBS) $(BENCH_RENDER) \
+		--out out/bench
 
 
 clean:

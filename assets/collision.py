@@ -3,7 +3,9 @@
 A dynamic PyBullet body collides as the convex hull of its mesh, which would turn a cup into a
 solid cylinder; V-HACD splits it into convex parts that keep the cavity. Results are cached under
 `cache_dir("vhacd")`, keyed by the asset's name, its exact geometry and the decomposition
-parameters, so a second call is a file lookup.
+parameters, so a second call is a file lookup. Instances whose hulls ship with the package
+(`assets.shipped_hulls`: the test split's) are written to the cache from there instead of being
+decomposed, when their geometry and the parameters match.
 """
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from assets.cache import cache_dir
+from assets.shipped_hulls import shipped_obj
 
 
 @dataclass(frozen=True)
@@ -40,10 +43,12 @@ rendered mesh keeps every face. Our procedural glassware has 2-20k faces."""
 
 @dataclass(frozen=True)
 class CollisionMesh:
-    """A cached decomposition: the OBJ file PyBullet loads, and whether it came from the cache."""
+    """A cached decomposition: the OBJ file PyBullet loads, and whether it came from the cache
+    (or the shipped hulls: `shipped`) rather than from a decomposition run now."""
 
     path: Path
     cache_hit: bool
+    shipped: bool = False
 
 
 def cache_key(asset, params: VhacdParams) -> str:
@@ -67,14 +72,20 @@ def _quiet_stdout():
 
 
 def collision_mesh(asset, params: VhacdParams = VhacdParams()) -> CollisionMesh:
-    """Decompose `asset` into convex hulls (cached) and return the OBJ path."""
+    """Decompose `asset` into convex hulls (cached; from the shipped hulls where they match) and
+    return the OBJ path."""
     import pybullet
 
     directory = cache_dir("vhacd")
     target = directory / f"{asset.name}-{cache_key(asset, params)}.obj"
     if target.exists():
         return CollisionMesh(target, True)
+    shipped = shipped_obj(asset.name, asset.vertices, asset.faces, dataclasses.asdict(params), COLLISION_FACE_BUDGET)
     with tempfile.TemporaryDirectory(dir=directory) as tmp:
+        if shipped is not None:
+            (Path(tmp) / "out.obj").write_text(shipped)
+            os.replace(Path(tmp) / "out.obj", target)  # atomic, as below
+            return CollisionMesh(target, True, shipped=True)
         source = Path(tmp) / "in.obj"
         write_obj(source, *decimated(asset.vertices, asset.faces, COLLISION_FACE_BUDGET))
         out = Path(tmp) / "out.obj"

@@ -98,6 +98,11 @@ def canonicalize(shape: Shape) -> Shape:
     return Shape(shape.vertices - centre, shape.faces, shape.part_labels)
 
 
+def instance_name(category: str, split: str, index: int) -> str:
+    """The name of procedural instance (category, split, index), e.g. "mug-test-003"."""
+    return f"{category}-{split}-{index:03d}"
+
+
 @lru_cache(maxsize=256)
 def make_asset(category: str, split: str, index: int) -> GlassAsset:
     """Procedural instance `index` of `category` in `split`: a pure, cached function.
@@ -122,6 +127,6 @@ def make_asset(category: str, split: str, index: int) -> GlassAsset:
             continue
         for arr in (shape.vertices, shape.faces, shape.part_labels):
             arr.setflags(write=False)
-        return GlassAsset(category, split, index, f"{category}-{split}-{index:03d}",
+        return GlassAsset(category, split, index, instance_name(category, split, index),
                           shape.vertices, shape.faces, shape.part_labels, params)
     raise RuntimeError(f"no valid {category} after {MAX_DRAWS} draws: {errors[-3:]}")

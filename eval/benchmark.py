@@ -26,6 +26,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from assets.warm_cache import instances, warm
 from common.atomic import atomic_write_text
 from eval.bench.config import DEFAULT_ESTIMATORS, BenchmarkConfig, scene_count, scene_id
 from eval.bench.scene import make_estimators
@@ -82,6 +83,10 @@ def run(config: BenchmarkConfig, out: Path, workers: int = 1, ray_address: str |
     counted = store.evaluated_objects() if target else 0
     pending = [] if target and counted >= target else \
         [i for i in range(scene_count(config)) if scene_id(config, i) not in store.done]
+    if pending and config.dataset is None:  # the hulls the scenes' physics needs, once per machine
+        warmed = warm(instances(config.categories, config.split), workers=max(1, workers), progress=progress)
+        if warmed.built and progress:
+            print(warmed.line(), file=sys.stderr)
     results = run_ray(config, pending, ray_address, workers) if use_ray else run_local(config, pending, workers)
     sheets = out / "qualitative"
     total = scene_count(config)

@@ -10,6 +10,7 @@ from assets import CATEGORIES
 from envs.env_arguments import check_env_arguments, flag, integer, real
 from envs.mitsuba_scene import RenderConfig
 from envs.sensors import check_sensor
+from eval.bench.environment import ENVIRONMENT_KEYS
 
 DEFAULT_ESTIMATORS = ("stereopose", "spd_completed", "keypose", "oracle")
 
@@ -86,7 +87,10 @@ class BenchmarkConfig:
 
     @classmethod
     def from_json(cls, text: str) -> "BenchmarkConfig":
+        """The configuration in a config.json (its environment keys, `eval.bench.environment`, aside)."""
         raw = json.loads(text)
+        for key in ENVIRONMENT_KEYS:
+            raw.pop(key, None)
         for key in ("estimators", "categories", "num_objects", "image_size"):
             raw[key] = tuple(raw[key])
         return cls(**raw)

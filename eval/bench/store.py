@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import sys
 from pathlib import Path
 
 from common.atomic import atomic_write_text
 from eval.bench.config import BenchmarkConfig
+from eval.bench.environment import environment_fields, run_environment
 from eval.records import RecordWriter, drop_incomplete_tail
 
 
@@ -33,6 +35,7 @@ class RecordStore:
         self.config = config
         self.stored_scenes = 0
         self._config_written = False
+        stored_raw = None
         if self.config_path.exists():
             try:
                 stored = BenchmarkConfig.from_json(self.config_path.read_text())
@@ -45,13 +48,20 @@ class RecordStore:
                                  f"{', '.join(changed)}; see {self.config_path}); resume it with the same options "
                                  "or choose another --out")
             self.stored_scenes = stored.scenes
+            stored_raw = json.loads(self.config_path.read_text())
         self.out.mkdir(parents=True, exist_ok=True)
         self.done = self._repair()
+        self.environment, changed = environment_fields(stored_raw, run_environment(), len(self.done))
+        if changed:
+            print(f"warning: {self.out} was run on another machine or libraries (differs in {', '.join(changed)}); "
+                  "resuming it here: records are bit-identical only on one machine, across CPUs a few outcomes move "
+                  "(docs/benchmark.md §Reproducibility); config.json lists both", file=sys.stderr)
 
     def write_config(self) -> None:
         """Write config.json (done by `add`; other modes that share the directory call it)."""
         scenes = max(self.stored_scenes, self.config.scenes)
         raw = json.loads(dataclasses.replace(self.config, scenes=scenes).to_json())
+        raw.update(self.environment)
         atomic_write_text(self.config_path, json.dumps(raw, indent=1))
         self.stored_scenes, self._config_written = scenes, True
 

@@ -83,11 +83,15 @@ def test_the_example_plugin_runs_by_name(example_plugin, tmp_path):
     assert any(r["pred"] is not None for r in records if r["estimator"] == "centroid_depth")
 
 
-@pytest.mark.slow
-def test_ray_backend_matches_local(tmp_path):
-    ray = pytest.importorskip("ray")
-    config = BenchmarkConfig(estimators=("oracle",), **{**SMALL, "scenes": 2})
-    local = read_records(run(config, tmp_path / "local", progress=False))
-    remote = read_records(run(config, tmp_path / "ray", workers=2, use_ray=True, progress=False))
-    ray.shutdown()
+@pytest.mark.slow  # a local Ray instance and two 2-scene runs: about a minute on 2 cores
+def test_ray_backend_matches_two_local_workers(tmp_path):
+    ray = pytest.importorskip("ray", reason="the ray extra, which make test-all installs")
+    config = BenchmarkConfig(estimators=("oracle", "oracle_5mm_5deg"), **{**SMALL, "scenes": 2})
+    local = read_records(run(config, tmp_path / "local", workers=2, progress=False))
+    ray.init(num_cpus=2, include_dashboard=False)
+    try:
+        remote = read_records(run(config, tmp_path / "ray", workers=2, use_ray=True, progress=False))
+    finally:
+        ray.shutdown()
+    assert len({r["scene"] for r in local}) == 2 and any(r["grasp"] is not None for r in local)
     assert records_content(local) == records_content(remote)
