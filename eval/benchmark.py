@@ -31,7 +31,7 @@ from common.atomic import atomic_write_text
 from eval.bench.config import DEFAULT_ESTIMATORS, BenchmarkConfig, scene_count, scene_id
 from eval.bench.scene import make_estimators
 from eval.bench.store import RecordStore
-from eval.bench.workers import run_local, run_ray
+from eval.bench.workers import SceneCrash, run_local, run_ray
 from eval.records import read_records
 from eval.render_check import render_setting_warnings, run_render_settings
 from eval.reports import grasp_bar_chart, qualitative_sheet
@@ -108,6 +108,7 @@ def run(config: BenchmarkConfig, out: Path, workers: int = 1, ray_address: str |
     finally:
         results.close()  # stops the workers: scenes past the target are not recorded
         bar.close()
+        store.close()
     if target and counted < target:
         print(f"warning: {out} has {counted} of the {target} objects asked for after {config.scenes} scenes "
               "(raise --scenes)", file=sys.stderr)
@@ -178,6 +179,11 @@ def summarize_splits(config: BenchmarkConfig, records: dict[str, Path], out: Pat
     table = "\n".join(lines)
     atomic_write_text(out / "summary.md", f"# Pose and grasp per category split (protocol {protocol})\n\n{table}\n")
     return table
+
+
+def scenes_done(out: Path) -> int:
+    """Committed scenes in `out` (and in its per-split directories)."""
+    return sum(len(path.read_text().split()) for path in [out / "done.txt", *out.glob("*/done.txt")] if path.is_file())
 
 
 def _cell(value, interval: dict | None = None) -> str:
@@ -268,7 +274,10 @@ def main(argv: list[str] | None = None) -> int:
         else:
             records = run(config, args.out, **backend)
             print(summarize(records, args.out, config, args.protocol))
-    except (ValueError, OSError, CheckpointError) as err:  # a refused resume, an unwritable --out, ...
+    except KeyboardInterrupt:  # the workers are stopped; every finished scene is committed
+        print(f"interrupted: {scenes_done(args.out)} scenes done, rerun the same command to resume", file=sys.stderr)
+        return 130
+    except (ValueError, OSError, CheckpointError, SceneCrash) as err:  # a refused resume, an unwritable --out, ...
         print(f"error: {err}", file=sys.stderr)
         return 2
     print(f"\n{time.perf_counter() - start:.0f} s this run; outputs in {args.out}")

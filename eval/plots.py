@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from common.atomic import atomic_savefig  # noqa: E402
+
 PANELS = (("iou3d", "iou", "3D IoU", "IoU threshold (%)", 100.0, (0, 100)),
           ("rotation", "degrees", "Rotation", "rotation threshold (°)", 1.0, (0, 60)),
           ("translation", "cm", "Translation", "translation threshold (cm)", 1.0, (0, 10)))
@@ -35,8 +37,10 @@ def _save(fig, path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    try:
+        atomic_savefig(fig, path, dpi=100)
+    finally:
+        plt.close(fig)
     return path
 
 

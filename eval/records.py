@@ -29,12 +29,14 @@ import gzip
 import json
 import math
 import os
+import zlib
 from pathlib import Path
 from typing import Any, Iterator
 
 import numpy as np
 
 from assets.categories import CATEGORIES
+from common.atomic import naming
 
 REQUIRED_FIELDS = ("scene", "estimator", "category", "object", "gt", "pred", "grasp", "latency_s")
 ROTATION_TOLERANCE = 1e-3
@@ -161,7 +163,7 @@ def iter_records(path: str | os.PathLike, check_duplicates: bool = True) -> Iter
     (file, line number, field)."""
     seen: dict[tuple, int] = {}
     with (gzip.open if str(path).endswith(".gz") else open)(path, "rb") as f:
-        for lineno, line in enumerate(f, 1):
+        for lineno, line in enumerate(_lines(f, path), 1):
             if not line.endswith(b"\n"):
                 raise RecordError("the last line is incomplete (no newline): a crashed writer? "
                                   "see records.drop_incomplete_tail", "(line)", path, lineno)
@@ -184,6 +186,18 @@ def iter_records(path: str | os.PathLike, check_duplicates: bool = True) -> Iter
                                       f"{key[2]!r} (first on line {seen[key]})", "object", path, lineno)
                 seen[key] = lineno
             yield rec
+
+
+def _lines(f, path) -> Iterator[bytes]:
+    """The lines of an open (gzip) file; RecordError naming `path` when its gzip stream is cut
+    short or is no gzip stream at all (a plain file named .gz)."""
+    lineno = 0
+    try:
+        for lineno, line in enumerate(f, 1):
+            yield line
+    except (EOFError, gzip.BadGzipFile, zlib.error) as err:
+        raise RecordError(f"not a complete gzip file: it breaks off after {lineno} lines ({type(err).__name__}: "
+                          f"{err}); fetch or compress it again", None, path) from None
 
 
 def read_records(path: str | os.PathLike, check_duplicates: bool = True) -> list[dict]:
@@ -251,10 +265,14 @@ class RecordWriter:
         self.count = 0
 
     def write(self, record: dict) -> dict:
-        """Validate `record` (numpy values allowed), append it as one line and flush; returns it."""
+        """Validate `record` (numpy values allowed), append it as one line and flush; returns it.
+        An OSError (a full disk, say) names the file."""
         rec = validate_record(jsonable(record))
-        self._f.write(json.dumps(rec, allow_nan=False, separators=(",", ":")) + "\n")
-        self._f.flush()
+        try:
+            self._f.write(json.dumps(rec, allow_nan=False, separators=(",", ":")) + "\n")
+            self._f.flush()
+        except OSError as err:
+            raise naming(err, self.path) from None
         self.count += 1
         return rec
 

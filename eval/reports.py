@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from assets import CATEGORIES
+from common.atomic import atomic_savefig
 from envs.camera import project
 from eval.stats import wilson_interval
 
@@ -42,8 +43,10 @@ def grasp_bar_chart(records: list[dict], path: Path) -> Path | None:
     ax.set_title("Grasp success per estimator (95 % Wilson intervals)")
     ax.legend(fontsize=8, ncol=min(4, len(estimators)), loc="upper center", bbox_to_anchor=(0.5, -0.1), frameon=False)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        atomic_savefig(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -102,6 +105,8 @@ def qualitative_sheet(sheet: dict, path: Path) -> Path:
     for a in axes:
         a.axis("off")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        atomic_savefig(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     return path

@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from assets.categories import CATEGORIES
+from common.atomic import atomic_write_text
 from eval.ap import (CM_THRESHOLDS, DEGREE_THRESHOLDS, IOU_COLUMNS, IOU_THRESHOLDS, POSE_COLUMNS,
                      average_precision, mean_ap, meets, within)
 from eval.pose_errors import ErrorTable, evaluate
@@ -279,15 +280,16 @@ def default_workers(cap: int = 8) -> int:
 
 
 def write_outputs(scores: Scores, out: str | os.PathLike, plots: bool = True) -> list[Path]:
-    """Write metrics.json, table.md, curves.json and (with `plots`) the curve PNGs to `out`;
+    """Write metrics.json, table.md, curves.json and (with `plots`) the curve PNGs to `out`, each
+    atomically (a failed write leaves the earlier file whole; its OSError names the file);
     returns the paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "metrics.json", out / "table.md", out / "curves.json"]
-    paths[0].write_text(json.dumps(scores.metrics, indent=1, allow_nan=False) + "\n")
-    paths[1].write_text(f"# Pose and grasp metrics (protocol `{scores.metrics['protocol']}`)\n\n"
-                        + report(scores.metrics, markdown=True))
-    paths[2].write_text(json.dumps(scores.curves, allow_nan=False) + "\n")
+    atomic_write_text(paths[0], json.dumps(scores.metrics, indent=1, allow_nan=False) + "\n")
+    atomic_write_text(paths[1], f"# Pose and grasp metrics (protocol `{scores.metrics['protocol']}`)\n\n"
+                      + report(scores.metrics, markdown=True))
+    atomic_write_text(paths[2], json.dumps(scores.curves, allow_nan=False) + "\n")
     if not plots:
         return paths
     from eval.plots import plot_curves, plot_mean_curves  # matplotlib only when plotting
@@ -321,6 +323,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
         records = read_records(args.records)
+        if not records:
+            raise ValueError(f"{args.records} holds no records")
     except (OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -336,7 +340,11 @@ def main(argv: list[str] | None = None) -> int:
     print(report(scores.metrics, markdown=args.markdown), end="")
     print(f"\n{len(records)} records from {args.records}: read {t_read:.1f} s, scored {t_score:.1f} s")
     if args.out:
-        paths = write_outputs(scores, args.out, plots=not args.no_plots)
+        try:
+            paths = write_outputs(scores, args.out, plots=not args.no_plots)
+        except OSError as e:  # a full disk, an unwritable --out: the message names the file
+            print(f"error: {e}", file=sys.stderr)
+            return 2
         print("wrote " + ", ".join(str(p) for p in paths))
     return 0
 

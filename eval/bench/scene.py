@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from common.workers import note
 from envs.transparent_grasp_env import TransparentGraspEnv
 from eval.bench.config import BenchmarkConfig, scene_id, scene_seed
 from eval.datasets import open_dataset
@@ -48,7 +49,7 @@ def _gt(obj: dict) -> dict:
 
 
 def _pred(e: PoseEstimate) -> dict:
-    return {"R": e.R, "t": e.t, "extents": e.extents, "score": e.score}
+    return {"R": e.R, "t": e.t, "extents": e.extents, "score": e.score, "category": e.category}
 
 
 def make_estimators(config: BenchmarkConfig) -> dict[str, EstimatorLike]:
@@ -97,8 +98,11 @@ class SceneRunner:
         if self.env is not None:
             self.env.close()
 
-    def run(self, index: int) -> SceneResult:
-        c = self.config
+    def run(self, index: int, crashed: dict[str, str] | None = None) -> SceneResult:
+        """Scene `index`. `crashed`: estimator name -> error text for estimators that crashed their
+        process on this scene: they are not called again, and each of their objects is a miss with
+        that text. In a worker process the estimator being called is the worker's `note`."""
+        c, crashed = self.config, crashed or {}
         name = scene_id(c, index)
         if self.dataset is not None:
             obs_dict, info = self.dataset.read(index)
@@ -111,8 +115,14 @@ class SceneRunner:
         ignored = {o["slot"] for o in info["objects"]} - {o["slot"] for o in evaluated}
         records, poses = [], {}
         for spec, estimator in self.estimators.items():
-            with torch_threads(c.estimator_threads):
-                outcome = run_estimator(estimator, obs, info, c.estimate_timeout_s)
+            if estimator.name in crashed:
+                message = crashed[estimator.name]
+                outcome = Outcome({}, {o["slot"]: message for o in info["objects"]}, 0.0, message)
+            else:
+                note(estimator.name)
+                with torch_threads(c.estimator_threads):
+                    outcome = run_estimator(estimator, obs, info, c.estimate_timeout_s)
+                note(None)
             valid, errors, latency = outcome.valid, outcome.errors, outcome.latency_s
             timing = object_timings(estimator, outcome, len(obs.slots()))
             poses[estimator.name] = valid

@@ -12,14 +12,16 @@ import json
 import sys
 from pathlib import Path
 
-from common.atomic import atomic_write_text
+from common.atomic import atomic_write_text, naming
 from eval.bench.config import BenchmarkConfig
 from eval.bench.environment import environment_fields, run_environment
+from eval.bench.lock import OutLock
 from eval.records import RecordWriter, drop_incomplete_tail
 
 
 class RecordStore:
-    """The output directory of one run: config.json, records.jsonl, done.txt.
+    """The output directory of one run: config.json, records.jsonl, done.txt; held by this run
+    (`OutLock`: a second run on it is refused with `OutInUse`) until `close`.
 
     config.json is written with the first committed scene, so a run that fails before it (a bad
     option, a missing checkpoint) leaves nothing that blocks the corrected rerun. A directory
@@ -29,6 +31,18 @@ class RecordStore:
 
     def __init__(self, out: str | Path, config: BenchmarkConfig):
         self.out = Path(out)
+        self.lock = OutLock(self.out)  # before anything is read: another run may be writing
+        try:
+            self._open(config)
+        except BaseException:
+            self.lock.release()
+            raise
+
+    def close(self) -> None:
+        """Release the directory for another run."""
+        self.lock.release()
+
+    def _open(self, config: BenchmarkConfig) -> None:
         self.records_path = self.out / "records.jsonl"
         self.done_path = self.out / "done.txt"
         self.config_path = self.out / "config.json"
@@ -98,8 +112,11 @@ class RecordStore:
         with RecordWriter(self.records_path) as writer:
             for record in records:
                 writer.write(record)
-        with open(self.done_path, "a") as f:
-            f.write(scene + "\n")
+        try:
+            with open(self.done_path, "a") as f:
+                f.write(scene + "\n")
+        except OSError as err:  # a full disk: the scene's records are dropped on the next start
+            raise naming(err, self.done_path) from None
         self.done.add(scene)
 
 
