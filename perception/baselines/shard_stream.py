@@ -17,12 +17,12 @@ from typing import Callable
 import numpy as np
 from torch.utils.data import IterableDataset
 
-from perception.training.batches import collate, endless, epochs, make_loader
+from perception.training.batches import collate, epochs, make_loader
 
 Arrays = dict[str, np.ndarray]
 LoadFn = Callable[[Path, int], Arrays]
 PrepareFn = Callable[[Arrays, int, np.random.Generator], "dict[str, np.ndarray] | None"]
-__all__ = ["ShardStream", "collate", "make_loader", "endless"]
+__all__ = ["ShardStream", "collate", "make_loader"]
 
 
 class ShardStream(IterableDataset):

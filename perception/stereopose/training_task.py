@@ -42,11 +42,11 @@ def stereopose_training(run: TrainRun) -> ModelTraining:
     """The StereoPose network of `run.config` with its loss, data stream and validation."""
     cfg, t = run.config, run.config.train
     loss_fn = StereoPoseLoss(cfg.loss, cfg.model.crop_size, cfg.model.back_view)
-    dataset = ShardDataset(run.data, cfg, seed=run.seed, shuffle=True, augment=True, repeat=True)
+    dataset = ShardDataset(run.data, cfg, seed=run.seed, shuffle=True, augment=True)
 
-    def batches(start_epoch: int):
-        dataset.start_epoch = start_epoch
-        return iter(make_loader(dataset, t.batch_size, t.workers))
+    def batches(epoch: int):  # one epoch, a function of the seed and the epoch alone (the loop's exact resume)
+        dataset.start_epoch = epoch
+        return iter(make_loader(dataset, t.batch_size, t.workers, seed=epoch))
 
     def warm_up(step: int, total: int) -> dict[str, float]:
         loss_fn.epipolar_scale = epipolar_scale(step, total, t)

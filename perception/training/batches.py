@@ -50,21 +50,13 @@ def collate(samples: list[dict[str, np.ndarray]]) -> Batch:
     return {key: torch.from_numpy(np.stack([np.asarray(s[key]) for s in samples])) for key in samples[0]}
 
 
-def make_loader(dataset: IterableDataset, batch_size: int, workers: int = 0) -> DataLoader:
-    """A DataLoader over a sample stream with `collate` (last partial batch kept)."""
+def make_loader(dataset: IterableDataset, batch_size: int, workers: int = 0, seed: int = 0) -> DataLoader:
+    """A DataLoader over a sample stream with `collate` (last partial batch kept). Its worker seeds
+    come from a generator of its own seeded with `seed`: starting it draws nothing from torch's
+    global RNG, so training that resumes mid-run sees the same random numbers as one that did not stop."""
     return DataLoader(dataset, batch_size=batch_size, num_workers=workers, collate_fn=collate,
-                      persistent_workers=False, pin_memory=torch.cuda.is_available())
-
-
-def endless(loader: DataLoader) -> Iterator[Batch]:
-    """Iterate a loader over a repeating stream, restarting it if it ever ends."""
-    while True:
-        yielded = False
-        for batch in loader:
-            yielded = True
-            yield batch
-        if not yielded:
-            raise RuntimeError("the training stream is empty")
+                      persistent_workers=False, pin_memory=torch.cuda.is_available(),
+                      generator=torch.Generator().manual_seed(seed))
 
 
 def batch_to(batch: Batch, device: torch.device | str) -> Batch:

@@ -12,6 +12,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from common.atomic import atomic_savefig, atomic_write_text  # noqa: E402
+
 
 
 class RunningMeans:
@@ -50,7 +52,7 @@ def read_log(path: str | Path) -> list[dict]:
 def truncate_log(path: str | Path, max_step: int) -> None:
     """Drop records after `max_step` (used on resume, so the log matches the checkpoint)."""
     records = [r for r in read_log(path) if r["step"] <= max_step]
-    Path(path).write_text("".join(json.dumps(r) + "\n" for r in records))
+    atomic_write_text(path, "".join(json.dumps(r) + "\n" for r in records))
 
 
 def plot_loss_curve(log_path: str | Path, png_path: str | Path, title: str, terms: tuple[str, ...]) -> None:
@@ -76,5 +78,7 @@ def plot_loss_curve(log_path: str | Path, png_path: str | Path, title: str, term
         ax.legend(fontsize=7)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(png_path, dpi=100)
-    plt.close(fig)
+    try:
+        atomic_savefig(fig, png_path, dpi=100)
+    finally:
+        plt.close(fig)

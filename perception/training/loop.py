@@ -9,6 +9,13 @@ and resume/state.pt (optimizer, RNG and progress; not meant to be committed). Ev
 replaced atomically, so a kill -9 loses at most one checkpoint interval and `resume=True`
 continues from the last checkpoint. With `max_seconds` the run also ends, checkpointed, once that
 much wall time has passed (train.json: "stop_reason": "time limit", "finished": false).
+
+Exact resume: the data come epoch by epoch (`ModelTraining.batches(epoch)`, a pure function of
+the epoch), and the state holds the epoch, the batches of it already trained on, the optimizer,
+the torch RNG and the running loss means; a resumed run re-reads the epoch's first batches (at
+most one epoch of data loading) and then trains on exactly the batches, with exactly the state,
+that the uninterrupted run would have: the weights come out bit-identical. `resume=True` on a
+run that already reached `run.steps` changes nothing and returns its train.json.
 """
 from __future__ import annotations
 
@@ -18,7 +25,8 @@ import time
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterator
+from itertools import islice
+from typing import Callable, Iterable
 
 import torch
 from torch import nn
@@ -84,8 +92,9 @@ class ModelTraining:
     model: nn.Module
     loss: LossFn
     """(model, batch on device) -> loss terms with 'total' (scalars)."""
-    batches: Callable[[int], Iterator[Batch]]
-    """start_epoch -> endless iterator of CPU batches."""
+    batches: Callable[[int], Iterable[Batch]]
+    """epoch -> that epoch's CPU batches, in an order that depends on the epoch alone (not on
+    what ran before: no global RNG); it ends with the epoch."""
     samples_per_epoch: int
     curve_terms: tuple[str, ...]
     """Loss terms plotted and shown on the progress bar."""
@@ -128,13 +137,25 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
     model = parts.model.to(run.device).train()
     optimizer = torch.optim.Adam(model.parameters(), lr=t.lr)
     step, seen, elapsed_before, commands = 0, 0, 0.0, [run.command]
+    per_epoch = max(parts.samples_per_epoch, 1)
+    epoch, position = 0, 0
+    running, recent = RunningMeans(), deque(maxlen=max(50, t.log_every))
+    last_val: dict | None = None
     if run.resume:
         _check_resume_config(run)
         state = load_resume_state(out)
+        if int(state["step"]) >= run.steps and (out / TRAIN_FILE).is_file():
+            return _previous_record(out)  # already there: nothing to train, nothing rewritten
         model.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         torch.set_rng_state(state["torch_rng"])
+        if "cuda_rng" in state and torch.cuda.is_available():
+            torch.cuda.set_rng_state_all(state["cuda_rng"])
         step, seen, elapsed_before = int(state["step"]), int(state["samples_seen"]), float(state["elapsed_s"])
+        epoch, position = int(state.get("epoch", math.ceil(seen / per_epoch))), int(state.get("position", 0))
+        running.sums, running.count = dict(state.get("running_sums", {})), int(state.get("running_count", 0))
+        recent.extend(state.get("recent", []))
+        last_val = state.get("last_val")
         truncate_log(out / LOG_FILE, step)
         previous = _previous_record(out)
         commands = previous.get("commands", []) + commands
@@ -145,13 +166,10 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
             (out / LOG_FILE).unlink()
         if run.init is not None:
             parts.info["init"] = warm_start(model, run.init)
-    per_epoch = max(parts.samples_per_epoch, 1)
-    batches = parts.batches(math.ceil(seen / per_epoch))
+    batches = islice(iter(parts.batches(epoch)), position, None)  # resumed: past the batches already trained on
     info = {"command": run.command, "commands": commands, **parts.info, "seed": run.seed,
             "device": str(run.device), "threads": torch.get_num_threads(), "torch": torch.__version__,
             "parameters": sum(p.numel() for p in model.parameters()), "total_steps": run.steps}
-    running, recent = RunningMeans(), deque(maxlen=max(50, t.log_every))
-    last_val: dict | None = None
     stop_reason = "interrupted"
     start = time.perf_counter()
 
@@ -165,9 +183,13 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
         generator = (parts.info.get("data") or {}).get("generator")
         if generator and "spp" in generator:  # rendered training data: record what the network saw
             write_render_settings(out, generator_render_settings(generator), "from the training data's generator")
-        save_resume_state(out, {"model": model.state_dict(), "optimizer": optimizer.state_dict(),
-                                "torch_rng": torch.get_rng_state(), "step": step, "samples_seen": seen,
-                                "elapsed_s": elapsed})
+        state = {"model": model.state_dict(), "optimizer": optimizer.state_dict(),
+                 "torch_rng": torch.get_rng_state(), "step": step, "samples_seen": seen, "elapsed_s": elapsed,
+                 "epoch": epoch, "position": position, "running_sums": dict(running.sums),
+                 "running_count": running.count, "recent": list(recent), "last_val": last_val}
+        if torch.cuda.is_available():
+            state["cuda_rng"] = torch.cuda.get_rng_state_all()
+        save_resume_state(out, state)
         if (out / LOG_FILE).exists():
             plot_loss_curve(out / LOG_FILE, out / CURVE_FILE, parts.title, parts.curve_terms)
         return record
@@ -175,7 +197,14 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
     bar = tqdm(total=run.steps, initial=step, disable=not run.progress, dynamic_ncols=True, desc="train")
     try:
         while step < run.steps:
-            batch = batch_to(next(batches), run.device)
+            batch = next(batches, None)
+            if batch is None:  # the epoch is over
+                if position == 0:
+                    raise RuntimeError(f"epoch {epoch} of the training data gave no batch; check the data and the filters")
+                epoch, position = epoch + 1, 0
+                batches = iter(parts.batches(epoch))
+                continue
+            batch = batch_to(batch, run.device)
             lr = learning_rate(step, run.steps, t)
             for group in optimizer.param_groups:
                 group["lr"] = lr
@@ -186,7 +215,7 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
             if t.grad_clip > 0:
                 torch.nn.utils.clip_grad_norm_(model.parameters(), t.grad_clip)
             optimizer.step()
-            step += 1
+            step, position = step + 1, position + 1
             seen += int(next(iter(batch.values())).shape[0])
             scalars = {k: float(v.detach()) for k, v in terms.items()}
             if not math.isfinite(scalars["total"]):

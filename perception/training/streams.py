@@ -1,6 +1,6 @@
 """A network trained on a sample stream: the loop's batches and validation from `open_stream`.
 
-    batches = stream_batches(open_stream, run)                    # the loop's start_epoch -> endless batches
+    batches = stream_batches(open_stream, run)                    # the loop's epoch -> that epoch's batches
     validate = stream_validation(open_stream, run, loss)          # None without run.val_data
     training = stream_training(run, title="SPD", model=net, loss=loss, open_stream=open_stream, ...)
 
@@ -13,18 +13,18 @@ from typing import Callable, Iterator
 import torch
 from torch import nn
 
-from perception.training.batches import Batch, LossFn, OpenStream, endless, make_loader, mean_terms
+from perception.training.batches import Batch, LossFn, OpenStream, make_loader, mean_terms
 from perception.training.loop import ModelTraining, TrainRun
 
 
 def stream_batches(open_stream: OpenStream, run: TrainRun) -> Callable[[int], Iterator[Batch]]:
-    """start_epoch -> endless shuffled, augmented training batches of `run.data`."""
+    """epoch -> the shuffled, augmented training batches of `run.data` in that epoch (a function
+    of the seed and the epoch alone, as the loop's exact resume needs)."""
     t = run.config.train
 
-    def batches(start_epoch: int) -> Iterator[Batch]:
-        stream = open_stream(run.data, seed=run.seed, shuffle=True, augment=True, repeat=True,
-                             start_epoch=start_epoch)
-        return endless(make_loader(stream, t.batch_size, t.workers))
+    def batches(epoch: int) -> Iterator[Batch]:
+        stream = open_stream(run.data, seed=run.seed, shuffle=True, augment=True, repeat=False, start_epoch=epoch)
+        return iter(make_loader(stream, t.batch_size, t.workers, seed=epoch))
     return batches
 
 

@@ -13,7 +13,7 @@ from perception.training.checkpoint import CheckpointError, load_resume_state
 from perception.training.config import RunConfig, TrainConfig
 from perception.training.loop import ModelTraining, TrainRun, run_training
 
-BATCH, PER_EPOCH = 4, 8          # two batches an epoch
+BATCH, PER_EPOCH = 4, 12         # three batches an epoch: checkpoints every 2 steps fall mid-epoch
 
 
 @dataclass
@@ -26,25 +26,23 @@ class Crash(Exception):
     """Stands for a kill -9: nothing runs after it (not a KeyboardInterrupt, which checkpoints)."""
 
 
-def line_batches(start_epoch: int, crash_at: int | None = None):
-    """Epoch e's two batches are a function of e alone (y = 3x - 1 plus seeded noise)."""
-    produced, epoch = 0, start_epoch
-    while True:
-        g = torch.Generator().manual_seed(epoch)
-        for _ in range(PER_EPOCH // BATCH):
-            if crash_at is not None and produced == crash_at:
-                raise Crash
-            x = torch.randn(BATCH, 1, generator=g)
-            yield {"x": x, "y": 3 * x - 1 + 0.1 * torch.randn(BATCH, 1, generator=g)}
-            produced += 1
-        epoch += 1
+def line_batches(epoch: int, crash_at: tuple[int, int] | None = None):
+    """Epoch e's three batches are a function of e alone (y = 3x - 1 plus seeded noise);
+    `crash_at` (epoch, batch): the crash comes instead of that batch."""
+    g = torch.Generator().manual_seed(epoch)
+    for k in range(PER_EPOCH // BATCH):
+        if crash_at == (epoch, k):
+            raise Crash
+        x = torch.randn(BATCH, 1, generator=g)
+        yield {"x": x, "y": 3 * x - 1 + 0.1 * torch.randn(BATCH, 1, generator=g)}
 
 
-def build(run: TrainRun, crash_at: int | None = None) -> ModelTraining:
-    return ModelTraining(title="line", model=nn.Linear(1, 1),
+def build(run: TrainRun, crash_at: tuple[int, int] | None = None) -> ModelTraining:
+    model = nn.Sequential(nn.Linear(1, 8), nn.Dropout(0.3), nn.Linear(8, 1))  # dropout: the global RNG matters
+    return ModelTraining(title="line", model=model,
                          loss=lambda m, b: {"total": ((m(b["x"]) - b["y"]) ** 2).mean()},
                          batches=lambda e: line_batches(e, crash_at), samples_per_epoch=PER_EPOCH,
-                         curve_terms=("total",), validate=lambda m: {"weight": float(m.weight)},
+                         curve_terms=("total",), validate=lambda m: {"weight": float(m[2].weight.sum())},
                          before_step=lambda step, total: {"progress": step / total})
 
 
@@ -57,18 +55,30 @@ def test_a_run_killed_between_checkpoints_resumes_to_the_uninterrupted_weights(t
     whole = run_training(run(tmp_path / "whole", 8), build)
     killed = tmp_path / "killed"
     with pytest.raises(Crash):
-        run_training(run(killed, 8), partial(build, crash_at=5))   # dies during step 6
-    assert load_resume_state(killed)["step"] == 4                    # the last checkpoint: one interval lost
+        run_training(run(killed, 8), partial(build, crash_at=(1, 2)))  # dies before step 6, epoch 1's 3rd batch
+    state = load_resume_state(killed)
+    assert (state["step"], state["epoch"], state["position"]) == (4, 1, 1)  # the last checkpoint, mid-epoch
     resumed = run_training(run(killed, 8, resume=True), build)
     assert resumed["steps"] == 8 and resumed["finished"] and resumed["stop_reason"] == "steps"
     a = torch.load(tmp_path / "whole" / "model.pt", weights_only=True)
     b = torch.load(killed / "model.pt", weights_only=True)
     assert all(torch.equal(a[k], b[k]) for k in a)
-    assert resumed["final_val"] == whole["final_val"]
+    assert resumed["final_val"] == whole["final_val"] and resumed["final_losses"] == whole["final_losses"]
     lines = [json.loads(line) for line in (killed / "loss_log.jsonl").read_text().splitlines()]
+    whole_lines = [json.loads(line) for line in (tmp_path / "whole" / "loss_log.jsonl").read_text().splitlines()]
     assert [r["step"] for r in lines if r["kind"] == "train"] == list(range(1, 9))   # steps 5, 6 not twice
+    assert [{k: v for k, v in r.items() if k != "time_s"} for r in lines] == \
+        [{k: v for k, v in r.items() if k != "time_s"} for r in whole_lines]        # every logged loss the same
     assert [r["progress"] for r in lines if r["kind"] == "train"][:2] == [0.0, 1 / 8]  # before_step's figures
     assert resumed["commands"] == ["test 8", "test 8"]
+
+
+def test_resume_on_a_finished_run_leaves_it_as_it_was(tmp_path):
+    first = run_training(run(tmp_path, 5), build)
+    before = {name: (tmp_path / name).read_bytes() for name in ("train.json", "model.pt", "loss_log.jsonl")}
+    again = run_training(run(tmp_path, 5, resume=True), build)
+    assert again == first and again["final_losses"]
+    assert {name: (tmp_path / name).read_bytes() for name in before} == before
 
 
 def test_resume_refuses_another_config(tmp_path):
