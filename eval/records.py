@@ -4,7 +4,8 @@ them; nothing in between.
 
     {"scene": "test-0007", "estimator": "stereopose", "category": "mug", "object": 2,
      "gt":   {"R": [[...], [...], [...]], "t": [x, y, z], "extents": [dx, dy, dz], "handle_visible": true},
-     "pred": {"R": [[...], [...], [...]], "t": [x, y, z], "extents": [dx, dy, dz], "score": 0.93},
+     "pred": {"R": [[...], [...], [...]], "t": [x, y, z], "extents": [dx, dy, dz], "score": 0.93,
+              "category": "mug"},
      "grasp": {"success": true, ...}, "latency_s": 0.41}
 
 Required fields and their rules (`validate_record`):
@@ -14,7 +15,9 @@ Required fields and their rules (`validate_record`):
   never both null. R is 3×3, t and extents 3-vectors (metres), all finite; R is a rotation
   (‖RRᵀ − I‖∞ ≤ 1e-3, det > 0, the tolerance of `PoseEstimate.problems`); extents are positive;
   `handle_visible` is a boolean; `score` is finite. A prediction with non-finite numbers is an
-  error: the benchmark turns such outputs into misses before writing.
+  error: the benchmark turns such outputs into misses before writing. `pred.category` (optional:
+  records written before it was stored lack it) is the category the estimator predicted; one
+  that differs from `category` scores as a miss plus a false positive (`eval.score.split_mislabelled`).
 - `grasp`: null or an object with a boolean `success` (other keys free);
 - `latency_s`: a finite number ≥ 0, or null when not measured.
 Other top-level keys (`error`, `extras`, ...) are kept as they are.
@@ -144,6 +147,8 @@ def validate_record(rec: Any) -> dict:
     if rec["pred"] is not None:
         out["pred"] = pred = _pose(rec["pred"], "pred", "score")
         pred["score"] = _number(pred["score"], "pred.score")
+        if "category" in pred and pred["category"] not in CATEGORIES:
+            raise RecordError(f"expected one of {', '.join(CATEGORIES)}, got {pred['category']!r:.40}", "pred.category")
     grasp = rec["grasp"]
     if grasp is not None:
         if not isinstance(grasp, dict):

@@ -203,6 +203,24 @@ class Scores:
     table: ErrorTable
 
 
+def split_mislabelled(records: list[dict]) -> list[dict]:
+    """The records as scored: one whose prediction names another category (`pred.category`) than
+    its ground truth becomes two, the ground truth without a prediction (a miss of its category)
+    and the prediction without a ground truth under the predicted category (a false positive
+    there, `mislabelled_object` naming the object). A prediction without `pred.category` (records
+    written before it was stored) counts as labelled with the record's category."""
+    out = []
+    for r in records:
+        predicted = r["pred"].get("category", r["category"]) if r["pred"] is not None else r["category"]
+        if r["gt"] is None or predicted == r["category"]:
+            out.append(r)
+            continue
+        out.append({**r, "pred": None, "error": f"predicted as {predicted}"})
+        out.append({**r, "category": predicted, "object": None, "gt": None, "grasp": None, "latency_s": None,
+                    "mislabelled_object": r["object"]})
+    return out
+
+
 def score(records: list[dict], reference: str | None = None, workers: int = 1, protocol: str = "all",
           intervals: BootstrapConfig | None = BootstrapConfig()) -> Scores:
     """Score validated records. `reference`: the estimator the others are compared with on grasp
@@ -211,6 +229,7 @@ def score(records: list[dict], reference: str | None = None, workers: int = 1, p
     (protocol `all` only; None: no intervals)."""
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; expected one of {', '.join(PROTOCOLS)}")
+    records = split_mislabelled(records)
     table = evaluate(records, workers=workers, pairs=protocol == "nocs")
     estimators = list(dict.fromkeys(table.estimator.tolist()))
     cats_present = [c for c in CATEGORIES if np.any(table.category == c)]

@@ -129,3 +129,16 @@ class Segfaulter(PoseEstimator):
 
         ctypes.string_at(0)
 
+
+
+class Mislabeller(PoseEstimator):
+    """The true pose of every object (it is handed the ground truth), labelled with another category."""
+
+    name = "mislabeller"
+    uses_ground_truth = True
+
+    def estimate(self, obs, ground_truth=None):
+        from assets import CATEGORIES
+
+        return [PoseEstimate(o["slot"], next(c for c in CATEGORIES if c != o["category"]), np.asarray(o["R"]),
+                             np.asarray(o["t"]), np.asarray(o["extents"])) for o in ground_truth["objects"]]

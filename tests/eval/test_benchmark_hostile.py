@@ -48,6 +48,19 @@ def test_a_timeout_caught_by_the_estimator_is_still_a_timeout(tmp_path):
     assert all(r["scene_latency_s"] >= 1.5 for r in by["swallower"])
     assert all(r["pred"] is not None for r in by["oracle"])
 
+
+def test_a_true_pose_under_the_wrong_category_scores_as_a_miss_and_a_false_positive(tmp_path):
+    from eval.score import score
+
+    config = BenchmarkConfig(estimators=("oracle", HOSTILE + "Mislabeller"), grasp=False, **{**SMALL, "scenes": 2})
+    records = read_records(run(config, tmp_path / "labels", progress=False))
+    by = _by_estimator(records)
+    assert all(r["pred"]["category"] == r["category"] for r in by["oracle"])  # stored in every record
+    assert all(r["pred"]["category"] != r["category"] for r in by["mislabeller"])
+    splits = score(records, intervals=None).metrics["splits"]["all"]
+    assert splits["oracle"]["3D50"] == 100.0
+    assert splits["mislabeller"]["3D50"] == 0.0 and splits["mislabeller"]["n_gt"] == splits["oracle"]["n_gt"]
+
 def _cli(out, *extra):
     return main([*CLI_SMALL, "--estimators", "oracle", "--out", str(out), *extra])
 
