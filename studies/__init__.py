@@ -8,7 +8,9 @@ library (envs, perception, grasping, eval) and are never imported by it.
 - `studies.stereopose`: StereoPose's NOCS diagnosis and its validation of solver choices
 - `studies.baselines`: the rivals' diagnoses and validations (SPD/SGPA points, KeyPose, DFNet)
 - `studies.render`: renderer speed, image quality against a reference, the depth sensor on glass
-- `studies.speed`: network, solver, scoring and grasping speed
+- `studies.speed`: network, solver, scoring and grasping speed; the benchmark's backends
+  (`backends_speed`) and a fresh machine's first run (`cold_start`)
+- `studies.instance_intervals`: would more test instances narrow Table I's intervals
 - `studies.depth_table`: the depth-completion table (raw vs completed depth error)
 - `studies.sample_records`: synthetic records for trying the scorer
 - `studies.catalogue`: the procedural instances' size ranges, mass and generation time

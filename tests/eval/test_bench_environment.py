@@ -3,8 +3,10 @@ machine goes on with a warning and lists both environments."""
 import json
 from importlib.metadata import version
 
+import pytest
+
 from eval.bench.config import BenchmarkConfig
-from eval.bench.environment import cpu_model, differences, environment_fields, library_versions
+from eval.bench.environment import cpu_model, differences, environment_fields, library_versions, run_environment
 from eval.benchmark import run
 from eval.records import read_records
 from tests.eval.conftest import SMALL, records_content
@@ -22,6 +24,13 @@ def test_library_versions_name_the_installed_ones():
     assert versions == {"numpy": version("numpy"), "no-such-distribution-xyz": "not installed"}
 
 
+def test_the_run_environment_names_the_backend_and_the_libraries():
+    env = run_environment()
+    assert env["cpu"] == cpu_model() and env["cpus"] >= 1
+    assert env["render_backend"] in ("cuda_ad_rgb", "llvm_ad_rgb", "scalar_rgb")
+    assert env["libraries"]["torch"] == version("torch")
+
+
 def test_environment_fields_keep_the_first_and_append_a_changed_one():
     first = {"cpu": "A", "libraries": {"numpy": "1"}, "render_backend": "llvm_ad_rgb"}
     fields, changed = environment_fields(None, first, 0)
@@ -36,6 +45,7 @@ def test_environment_fields_keep_the_first_and_append_a_changed_one():
     assert differences(other, moved["resumed_environments"][-1]["environment"]) == []
 
 
+@pytest.mark.slow  # three small benchmark runs: about 25 s on 2 busy cores
 def test_config_json_states_the_machine_and_a_resume_elsewhere_goes_on_with_a_warning(tmp_path, capsys):
     config = BenchmarkConfig(estimators=("oracle",), grasp=False, **{**SMALL, "scenes": 1})
     run(config, tmp_path, progress=False)
