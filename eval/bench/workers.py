@@ -85,9 +85,18 @@ def run_ray(config: BenchmarkConfig, indices: list[int], address: str | None, wo
     actors = [Worker.remote(config) for _ in range(max(1, workers))]
     window = 2 * len(actors)  # scenes in flight: enough to keep every actor busy, few to waste on a stop
     pending: dict[int, object] = {}
+
+    def result() -> SceneResult:  # the oldest scene's: in scene order
+        index, ref = next(iter(pending.items()))
+        del pending[index]
+        try:
+            return ray.get(ref)
+        except (ray.exceptions.RayActorError, ray.exceptions.WorkerCrashedError) as err:
+            raise SceneCrash(f"a Ray worker died on scene {scene_id(config, index)} ({type(err).__name__}); "
+                             "rerun without --ray to record which estimator crashed") from None
     for k, i in enumerate(indices):
         pending[i] = actors[k % len(actors)].run.remote(i)
         if len(pending) >= window:
-            yield ray.get(pending.pop(next(iter(pending))))  # in scene order
+            yield result()
     while pending:
-        yield ray.get(pending.pop(next(iter(pending))))
+        yield result()

@@ -108,3 +108,14 @@ def test_ctrl_c_with_two_workers_is_one_line_and_exit_130_and_the_rerun_resumes(
     subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True)
     records = read_records(out / "records.jsonl")
     assert sorted({r["scene"] for r in records}) == [f"test-0000{i}" for i in range(5)]
+
+
+@pytest.mark.slow  # ~65 s on 2 busy cores: a local Ray instance
+def test_a_ray_worker_that_dies_is_a_one_line_error_naming_the_scene(tmp_path):
+    pytest.importorskip("ray")
+    out = tmp_path / "ray"
+    cmd = [*_command(out, "--scenes", "1", "--ray", "--workers", "1")]
+    cmd[cmd.index("--estimators") + 1:cmd.index("--estimators") + 2] = ["oracle", HOSTILE + "Aborter"]
+    done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 2
+    assert "error: a Ray worker died on scene test-00000 (" in done.stderr and "Traceback" not in done.stderr
