@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib.util
 import json
 import sys
 import time
@@ -251,6 +252,8 @@ def main(argv: list[str] | None = None) -> int:
             fields["spp"] = args.spp
         if args.dataset:  # pose only; every frame unless --scenes caps them
             fields.update(dataset=args.dataset, grasp=False, scenes=args.scenes or DATASET_FRAMES)
+        if args.ray is not None and importlib.util.find_spec("ray") is None:
+            raise ValueError("--ray needs Ray: pip install 'transparent-grasp[ray]' (make test-all installs it)")
         config = BenchmarkConfig(**fields)
         if config.dataset:
             scene_count(config)  # lists the frames: a wrong path fails here, naming it

@@ -83,6 +83,17 @@ def test_the_example_plugin_runs_by_name(example_plugin, tmp_path):
     assert any(r["pred"] is not None for r in records if r["estimator"] == "centroid_depth")
 
 
+def test_ray_without_ray_installed_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    import importlib.util
+
+    find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "ray" else find_spec(name, *a))
+    assert main(["--estimators", "oracle", "--ray", "--out", str(tmp_path / "run"), *CLI_SMALL]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --ray needs Ray") and "Traceback" not in err
+    assert not (tmp_path / "run" / "config.json").exists()
+
+
 @pytest.mark.slow  # a local Ray instance and two 2-scene runs: about a minute on 2 cores
 def test_ray_backend_matches_two_local_workers(tmp_path):
     ray = pytest.importorskip("ray", reason="the ray extra, which make test-all installs")
