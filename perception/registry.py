@@ -23,6 +23,7 @@ BUILTIN: dict[str, str] = {
     "stereopose": "perception.stereopose.estimator:StereoPoseEstimator",
     "stereopose_umeyama": "perception.stereopose.estimator:stereopose_umeyama",
     "stereopose_noback": "perception.stereopose.estimator:stereopose_noback",
+    "stereopose_refined": "perception.stereopose.estimator:stereopose_refined",
 }
 """Built-in estimator names and the factories they resolve to (imported lazily)."""
 

@@ -267,3 +267,24 @@ def stereopose_umeyama(**kwargs) -> StereoPoseEstimator:
 def stereopose_noback(**kwargs) -> StereoPoseEstimator:
     """The decoupled solver without back-view correspondences in PnP."""
     return StereoPoseEstimator(use_back=False, **kwargs)
+
+
+REFINED_SOLVER = {"axis_refine": "umeyama", "axis_refine_categories": "bottle"}
+"""SolverConfig overrides of `stereopose_refined`: PnP's axis turned onto the axis of the 3D-3D fit
+of the triangulated matches, for bottles (`perception.stereopose.solver_axis`; chosen on
+validation scenes of train instances, docs/decisions.md)."""
+
+
+def stereopose_refined(solver: SolverConfig | dict | None = None, **kwargs) -> StereoPoseEstimator:
+    """The decoupled solver with the axis refined after PnP (REFINED_SOLVER; `solver` overrides win)."""
+    base = asdict_config(solver) if isinstance(solver, SolverConfig) else dict(solver or {})
+    estimator = StereoPoseEstimator(solver={**REFINED_SOLVER, **base}, **kwargs)
+    estimator.name = estimator.name.replace("stereopose", "stereopose_refined", 1)
+    return estimator
+
+
+def asdict_config(config: SolverConfig) -> dict:
+    """The fields of a SolverConfig that differ from the defaults."""
+    default = SolverConfig()
+    return {f.name: getattr(config, f.name) for f in fields(SolverConfig)
+            if getattr(config, f.name) != getattr(default, f.name)}

@@ -103,8 +103,8 @@ class SolverConfig:
     matches, one of `solver_axis.AXIS_REFINES` ('none': the paper's pipeline)."""
     axis_refine_max_deg: float = 180.0
     """A refined axis farther than this from PnP's (deg) is not used."""
-    axis_refine_categories: str = "bottle,cup,mug"
-    """Comma-separated categories whose axis is refined (the others keep PnP's)."""
+    axis_refine_categories: str = "bottle+cup+mug"
+    """The categories whose axis is refined, joined by '+' (the others keep PnP's)."""
     seed: int = 0
     """Seed of the solver's own generator (pair sampling, Umeyama RANSAC)."""
     score: str = "stereo_yaw"
@@ -154,7 +154,7 @@ class SolverConfig:
     @property
     def refined_categories(self) -> tuple[str, ...]:
         """The categories of axis_refine_categories."""
-        return tuple(c.strip() for c in self.axis_refine_categories.split(",") if c.strip())
+        return tuple(c.strip() for c in self.axis_refine_categories.split("+") if c.strip())
 
 
 @dataclass

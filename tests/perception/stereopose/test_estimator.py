@@ -17,7 +17,7 @@ from perception import Observation, PoseEstimate, make_estimator
 from perception.stereopose import CheckpointError, StereoPoseNet, get_config, save_checkpoint
 from perception.stereopose.estimator import StereoPoseEstimator, correspondences, prepare_object
 from perception.stereopose.solver import solve
-from perception.stereopose.solver_types import PoseSolution
+from perception.stereopose.solver_types import PoseSolution, SolverConfig
 from tests.envs.render_fixtures import small_rig, three_object_scene
 from tests.perception.stereopose.conftest import tiny_config
 
@@ -39,8 +39,10 @@ def env_observation():
 def test_runs_end_to_end_on_an_env_observation(tiny_checkpoint, env_observation):
     obs, _ = env_observation
     for kwargs, name in (({}, "stereopose"), ({"mode": "umeyama"}, "stereopose_umeyama"),
-                         ({"use_back": False}, "stereopose_noback")):
-        est = make_estimator("stereopose", checkpoint=str(tiny_checkpoint), device="cpu", **kwargs)
+                         ({"use_back": False}, "stereopose_noback"), ({"spec": "stereopose_refined"},
+                                                                      "stereopose_refined")):
+        spec = kwargs.pop("spec", "stereopose")
+        est = make_estimator(spec, checkpoint=str(tiny_checkpoint), device="cpu", **kwargs)
         assert isinstance(est, StereoPoseEstimator) and est.name == name
         estimates = est.estimate(obs)
         slots = {s for s, _ in obs.slots()}
@@ -54,6 +56,21 @@ def test_runs_end_to_end_on_an_env_observation(tiny_checkpoint, env_observation)
         assert all(isinstance(r, str) and r for r in failures.values())
         report = est.last_report
         assert report["objects"] == 3 and report["network_s"] > 0 and set(report["solver_s"]) <= slots
+
+
+def test_the_refined_estimator_refines_the_axis_and_keeps_other_overrides(tiny_checkpoint):
+    from perception.stereopose.estimator import REFINED_SOLVER
+
+    est = make_estimator("stereopose_refined", checkpoint=str(tiny_checkpoint), device="cpu",
+                         solver={"max_rescale": 0.5})
+    assert est.name == "stereopose_refined"
+    assert est.solver_config.axis_refine == REFINED_SOLVER["axis_refine"] != SolverConfig().axis_refine
+    assert est.solver_config.max_rescale == 0.5
+    plain = make_estimator("stereopose", checkpoint=str(tiny_checkpoint), device="cpu")
+    assert plain.solver_config.axis_refine == "none"
+    umeyama = make_estimator("stereopose_refined", checkpoint=str(tiny_checkpoint), device="cpu",
+                             solver=SolverConfig(max_rescale=0.4), mode="umeyama")
+    assert umeyama.name == "stereopose_refined_umeyama" and umeyama.solver_config.max_rescale == 0.4
 
 
 def test_batched_and_one_by_one_forward_passes_agree(tiny_checkpoint, env_observation):

@@ -119,7 +119,7 @@ def test_the_solver_uses_the_prior_box_for_mugs_only(scene):
 
 
 @pytest.mark.parametrize("field, value", [("mug_extents", "biggest"), ("axis_refine", "pca"),
-                                          ("axis_refine_categories", "bottle,vase")])
+                                          ("axis_refine_categories", "bottle+vase")])
 def test_config_refuses_unknown_choices(field, value):
     with pytest.raises(ValueError, match=field):
         SolverConfig(**{field: value})
