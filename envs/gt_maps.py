@@ -240,7 +240,7 @@ def view_truth(caster: RayCaster, objects: tuple[PlacedObject, ...], intrinsics:
                      truth.front.reshape(h, w, 3), truth.back.reshape(h, w, 3), truths)
 
 
-def _box_pixels(obj: PlacedObject, intrinsics: Intrinsics, T_world_camera: np.ndarray,
+def box_pixels(obj: PlacedObject, intrinsics: Intrinsics, T_world_camera: np.ndarray,
                 T_camera_world: np.ndarray) -> np.ndarray:
     """Flat indices of the image pixels inside the projection of the object's bounding box
     (none when a box corner lies behind the camera, or the box is off the image)."""
@@ -264,7 +264,7 @@ def _amodal_pixels(caster: RayCaster, objects: tuple[PlacedObject, ...], intrins
     """Per object, the pixels (inside the image and its box's projection) whose ray meets it,
     occluders ignored. The rays of all boxes are followed together through the object geometry."""
     T_camera_world = np.linalg.inv(T_world_camera)
-    boxes = [_box_pixels(obj, intrinsics, T_world_camera, T_camera_world) for obj in objects]
+    boxes = [box_pixels(obj, intrinsics, T_world_camera, T_camera_world) for obj in objects]
     if not any(len(b) for b in boxes):
         return [0] * len(objects)
     rays = np.unique(np.concatenate(boxes))

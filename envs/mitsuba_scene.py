@@ -17,6 +17,7 @@ import numpy as np
 
 from envs.backend import BackendChoice, activate, select_backend
 from envs.camera import CV_TO_MITSUBA, StereoRig
+from envs.denoise import QUALITIES as DENOISE_QUALITIES
 from envs.guides import GUIDE_INTEGRATOR, register as register_guides
 from envs.scene import GlassMaterial, SceneSpec
 from envs.textures import TextureSpec, dot_pattern, make_texture, srgb_to_linear
@@ -45,8 +46,19 @@ class RenderConfig:
     """Samples per pixel for the IR views. 4 halves the IR time of 8 and the sensor still fails on
     glass (results/sensor_study.json: glass 57.4 % missing / 94.3 % wrong, opaque twin 5.3 / 4.8 %;
     docs/decisions.md)."""
+    ir_scale: int = 1
+    """The IR pair is rendered and matched at the image size divided by this (width and height
+    must divide), and the depth is enlarged back (nearest) to the image size; 1 = full size.
+    2 costs a quarter of the IR time but the sensor then fails otherwise: on the first 9
+    sensor-study scenes glass pixels lack a reading 31 % of the time (59 % at 1) and table
+    readings are off by > 1 cm 19 % of the time (6 %)."""
     denoise: bool = True
     """Denoise the RGB views with Intel Open Image Denoise (IR views stay raw)."""
+    denoise_quality: str = "high"
+    """OIDN's filter quality, one of DENOISE_QUALITIES. On the CPU "balanced" gives "high"'s
+    pixels; "fast" takes about half the time, and on the quality bench's three 320x240 scenes
+    its glass PSNR is 0.09 dB below "high"'s, its images 36-41 dB from "high"'s (the shipped
+    checkpoints saw "high")."""
     denoise_guides: str = "none"
     """Auxiliary images fed to the denoiser, one of DENOISE_GUIDES. "none" measured best on glass
     pixels and cheapest (results/render_quality.json): first-hit guides have albedo 0 on glass,
@@ -76,7 +88,7 @@ class RenderConfig:
     """Seed of the projector's dot pattern (fixed per device, like a real projector)."""
 
     def __post_init__(self) -> None:
-        for name in ("width", "height", "spp", "ir_spp", "max_depth", "max_objects", "texture_size"):
+        for name in ("width", "height", "spp", "ir_spp", "ir_scale", "max_depth", "max_objects", "texture_size"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
@@ -90,6 +102,15 @@ class RenderConfig:
             raise ValueError(f"sampler must be one of {SAMPLERS}, got {self.sampler!r}")
         if self.denoise_guides not in DENOISE_GUIDES:
             raise ValueError(f"denoise_guides must be one of {DENOISE_GUIDES}, got {self.denoise_guides!r}")
+        if self.denoise_quality not in DENOISE_QUALITIES:
+            raise ValueError(f"denoise_quality must be one of {DENOISE_QUALITIES}, got {self.denoise_quality!r}")
+        if self.width % self.ir_scale or self.height % self.ir_scale:
+            raise ValueError(f"ir_scale {self.ir_scale} must divide the image size {self.width}x{self.height}")
+
+    @property
+    def ir_size(self) -> tuple[int, int]:
+        """(width, height) of the IR images."""
+        return self.width // self.ir_scale, self.height // self.ir_scale
 
 
 def assign(params, key: str, value) -> None:
@@ -166,6 +187,12 @@ class MitsubaScene:
             bsdf["alpha"] = 0.01
         return bsdf
 
+    def _sensor_description(self, width: int, height: int, spp: int) -> dict:
+        return {"type": "perspective", "fov_axis": "x", "fov": 60.0, "near_clip": 0.01, "far_clip": 100.0,
+                "film": {"type": "hdrfilm", "width": width, "height": height, "rfilter": {"type": "box"},
+                         "pixel_format": "rgb"},
+                "sampler": {"type": self.config.sampler, "sample_count": spp}}
+
     def _build(self) -> None:
         mi, c = self.mi, self.config
         tex = np.full((c.texture_size, c.texture_size, 3), 0.5, np.float32)
@@ -173,10 +200,8 @@ class MitsubaScene:
         d = {
             "type": "scene",
             "integrator": {"type": "path", "max_depth": c.max_depth},
-            "sensor": {"type": "perspective", "fov_axis": "x", "fov": 60.0, "near_clip": 0.01, "far_clip": 100.0,
-                       "film": {"type": "hdrfilm", "width": c.width, "height": c.height,
-                                "rfilter": {"type": "box"}, "pixel_format": "rgb"},
-                       "sampler": {"type": c.sampler, "sample_count": c.spp}},
+            "sensor": self._sensor_description(c.width, c.height, c.spp),
+            **({"ir_sensor": self._sensor_description(*c.ir_size, c.ir_spp)} if c.ir_scale > 1 else {}),
             "table": {"type": "rectangle", "to_world": mi.ScalarTransform4f().scale([1.5, 1.5, 1.0]),
                       "bsdf": {"type": "diffuse", "reflectance": {"type": "bitmap", "bitmap": self._bitmap(tex)}}},
             "backdrop": {"type": "rectangle",
@@ -197,6 +222,9 @@ class MitsubaScene:
             self._meshes.append(mesh)
         self.scene = _load_scene(mi, d)
         self.params = mi.traverse(self.scene)
+        self._sensors = {"sensor": self.scene.sensors()[0]}
+        if c.ir_scale > 1:
+            self._sensors["ir_sensor"] = next(s for s in self.scene.sensors() if s.id() == "ir_sensor")
         self._guide_integrators: dict = {}
         self.object_scene = _load_scene(mi, {"type": "scene", **{f"obj{k}": mi.Mesh(f"obj{k}", 3, 1)
                                                                   for k in range(c.max_objects)}})
@@ -280,7 +308,8 @@ class MitsubaScene:
                 # No light samples wasted on an unused (dark) light.
                 p[f"light{k}.emitter.sampling_weight"] = 1.0 if c.sample_dark_lights else 0.0
         p["projector.to_world"] = mi.ScalarTransform4f(spec.rig.T_world_projector @ CV_TO_MITSUBA)
-        p["sensor.x_fov"] = spec.rig.intrinsics.fov_x_deg
+        for key in self._sensors:
+            p[f"{key}.x_fov"] = spec.rig.intrinsics.fov_x_deg
         p.update()
         self.object_params.update()
         self.environment_params.update()
@@ -329,6 +358,19 @@ class MitsubaScene:
         self._set_view(T_world_camera, window)
         image = np.asarray(self.mi.render(self.scene, spp=int(spp), seed=seed), dtype=np.float32)
         return np.concatenate([image, self._guides(seed, self.config.denoise_guides)], axis=2) if aovs else image
+
+    def render_ir(self, T_world_camera: np.ndarray, spp: int, seed: int) -> np.ndarray:
+        """(h, w, 3) float32 linear radiance at the config's `ir_size` (`render` itself at
+        ir_scale 1). Call `set_lighting("ir")` first."""
+        if self.config.ir_scale == 1:
+            return self.render(T_world_camera, spp, seed)
+        if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)) or spp < 1:
+            raise ValueError(f"spp must be an integer >= 1, got {spp!r}")
+        p = self.params
+        p["ir_sensor.to_world"] = self.mi.ScalarTransform4f(np.asarray(T_world_camera, float) @ CV_TO_MITSUBA)
+        p.update()
+        image = self.mi.render(self.scene, sensor=self._sensors["ir_sensor"], spp=int(spp), seed=seed)
+        return np.asarray(image, dtype=np.float32)
 
     def render_guides(self, T_world_camera: np.ndarray, seed: int, window: tuple[int, int, int, int] | None = None,
                       kind: str | None = None) -> np.ndarray:

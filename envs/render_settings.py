@@ -17,9 +17,13 @@ from pathlib import Path
 from envs.mitsuba_scene import RenderConfig
 
 RENDER_SETTINGS_FILE = "render_settings.json"
-KEYS = ("image_size", "spp", "ir_spp", "denoise", "denoise_guides", "sampler", "max_depth", "sample_dark_lights")
+KEYS = ("image_size", "spp", "ir_spp", "ir_scale", "denoise", "denoise_guides", "denoise_quality", "sampler",
+        "max_depth", "sample_dark_lights")
 """What changes the pixels a network sees: image size (crop scale), RGB and IR samples per pixel,
-denoising and its guides, sampler, path depth, and whether dark lights took emitter samples."""
+the IR images' downscale, denoising, its guides and quality, sampler, path depth, and whether
+dark lights took emitter samples."""
+IMPLIED = {"ir_scale": 1, "denoise_quality": "high"}
+"""The value of a key for a record written before the key existed (every such rendering had it)."""
 
 BEFORE_ISSUE_14 = {"image_size": [640, 480], "spp": 16, "ir_spp": 8, "denoise": False, "denoise_guides": "none",
                    "sampler": "independent", "max_depth": 16, "sample_dark_lights": True}
@@ -30,7 +34,9 @@ which the DFNet checkpoint's data had; spp and image size are in each train.json
 def render_settings(config: RenderConfig) -> dict:
     """The KEYS of `config` as a JSON-ready dict."""
     return {"image_size": [config.width, config.height], "spp": config.spp, "ir_spp": config.ir_spp,
-            "denoise": bool(config.denoise), "denoise_guides": config.denoise_guides if config.denoise else "none",
+            "ir_scale": config.ir_scale, "denoise": bool(config.denoise),
+            "denoise_guides": config.denoise_guides if config.denoise else "none",
+            "denoise_quality": config.denoise_quality if config.denoise else "none",
             "sampler": config.sampler, "max_depth": config.max_depth,
             "sample_dark_lights": bool(config.sample_dark_lights)}
 
@@ -69,8 +75,16 @@ def read_render_settings(checkpoint_dir: str | Path) -> dict | None:
 
 
 def differences(trained: dict, current: dict) -> dict[str, tuple]:
-    """{key: (trained, current)} for the keys both name whose values differ (lists and tuples alike)."""
+    """{key: (trained, current)} for the keys both name whose values differ (lists and tuples
+    alike); a key of IMPLIED that a record lacks counts as its implied value (a record without
+    "denoise" has none of its own: "denoise_quality" is implied only beside a true "denoise")."""
     norm = lambda v: list(v) if isinstance(v, (list, tuple)) else v  # noqa: E731
+
+    def filled(record: dict) -> dict:
+        implied = {k: v for k, v in IMPLIED.items() if k != "denoise_quality" or record.get("denoise") is True}
+        return {**implied, **record}
+
+    trained, current = filled(trained), filled(current)
     return {k: (trained[k], current[k]) for k in KEYS
             if k in trained and k in current and norm(trained[k]) != norm(current[k])}
 

@@ -33,14 +33,15 @@ class RenderOutput:
     depth: np.ndarray
     """Sensor depth registered to the left camera (zeros for sensor "none")."""
     ir_left: np.ndarray | None = None
+    """uint8 IR images at the config's `ir_size` (the image size divided by `ir_scale`)."""
     ir_right: np.ndarray | None = None
     timings: dict[str, float] = field(default_factory=dict)
     """Wall seconds per stage."""
 
 
-def make_denoiser(backend: str, threads: int) -> Denoiser:
+def make_denoiser(backend: str, threads: int, quality: str = "high") -> Denoiser:
     """OIDN on CUDA when Mitsuba renders on cuda, else on the CPU with Dr.Jit's thread count."""
-    return Denoiser("cuda") if backend == "cuda" else Denoiser("cpu", threads=threads)
+    return Denoiser("cuda", quality=quality) if backend == "cuda" else Denoiser("cpu", threads=threads, quality=quality)
 
 
 def exposure_gain(linear: np.ndarray, key: float = 0.18) -> float:
@@ -61,7 +62,8 @@ class StereoRenderer:
         self.heuristic = heuristic
         self.scene = MitsubaScene(config, backend)
         self.caster = RayCaster(self.scene)
-        self.denoiser = make_denoiser(self.backend, self.scene.dr.thread_count()) if config.denoise else None
+        self.denoiser = (make_denoiser(self.backend, self.scene.dr.thread_count(), config.denoise_quality)
+                         if config.denoise else None)
 
     @property
     def backend(self) -> str:
@@ -113,14 +115,16 @@ class StereoRenderer:
         start = time.perf_counter()
         if self.sensor == "active_stereo":
             self.scene.set_lighting("ir")
-            ir_l = self.scene.render(spec.rig.pose("ir_left"), c.ir_spp, seed + 2)
-            ir_r = self.scene.render(spec.rig.pose("ir_right"), c.ir_spp, seed + 3)
+            ir_l = self.scene.render_ir(spec.rig.pose("ir_left"), c.ir_spp, seed + 2)
+            ir_r = self.scene.render_ir(spec.rig.pose("ir_right"), c.ir_spp, seed + 3)
             gain = ir_exposure(ir_l, self.stereo)
             ir_left, ir_right = ir_to_uint8(ir_l, gain, rng, self.stereo), ir_to_uint8(ir_r, gain, rng, self.stereo)
             middle = time.perf_counter()
             timings["ir_render"] = middle - start
             disparity = sgbm_disparity(ir_left, ir_right, self.stereo)
-            depth = disparity_to_depth(disparity, intr.fx, spec.rig.ir_baseline, self.stereo)
+            depth = disparity_to_depth(disparity, intr.fx / c.ir_scale, spec.rig.ir_baseline, self.stereo)
+            if c.ir_scale > 1:
+                depth = np.repeat(np.repeat(depth, c.ir_scale, axis=0), c.ir_scale, axis=1)
             timings["ir_matching"] = time.perf_counter() - middle
             return depth, ir_left, ir_right
         if self.sensor == "heuristic":

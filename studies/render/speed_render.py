@@ -10,6 +10,8 @@ ground-truth maps of both views, and the whole observation, with the backend and
 average the run saw. Then renders one scene's left view with the scalar backend at
 `--ratio-size` to give the scalar / llvm time ratio of the RGB stage. `--quality` runs
 `studies.render.render_quality` instead (PSNR against a reference per sampler, spp and denoising).
+A whole `env.reset` per stage (physics included), before and after a change, arms interleaved:
+`studies.render.speed_observation`.
 """
 from __future__ import annotations
 

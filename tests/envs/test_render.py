@@ -174,3 +174,44 @@ def test_window_renders_the_same_pixels_as_the_full_frame_and_ignores_history(re
     assert same < 0.5 * shifted
     with pytest.raises(ValueError, match="window"):
         ms.render(T, 2, 0, (90, 0, 20, 10))
+
+
+def test_amodal_and_back_maps_equal_the_per_object_ray_following(renderer, scene, output):
+    """The joint loops of view_truth give what following each object's rays alone gives."""
+    from envs.camera import pixel_rays
+    from envs.gt_maps import box_pixels
+
+    eye, dirs, _ = pixel_rays(scene.rig.intrinsics, scene.rig.T_world_left)
+    T_cw = np.linalg.inv(scene.rig.T_world_left)
+    for k, obj in enumerate(scene.objects):
+        box = box_pixels(obj, scene.rig.intrinsics, scene.rig.T_world_left, T_cw)
+        found, _, _, _ = renderer.caster.cast_until(eye, dirs[box], lambda i, k=k: i == k)
+        assert output.left.objects[k].amodal_pixels == int((found == k).sum()) > 0
+        pix = np.flatnonzero(output.left.instance_mask.ravel() == k + 1)
+        _, t, _, _ = renderer.caster.cast(eye, dirs[pix])
+        start = eye + dirs[pix] * (t + obj.asset.nocs_scale + 0.01)[:, None]
+        found, _, p_back, _ = renderer.caster.cast_until(start, -dirs[pix], lambda i, k=k: i == k)
+        T_ow = np.linalg.inv(obj.T_world_object)
+        expected = obj.asset.to_nocs(p_back @ T_ow[:3, :3].T + T_ow[:3, 3]).astype(np.float32)
+        ok = found == k
+        assert ok.mean() > 0.9
+        np.testing.assert_array_equal(output.left.back_nocs.reshape(-1, 3)[pix[ok]], expected[ok])
+
+
+@pytest.mark.slow
+def test_ir_pair_at_half_size_is_the_sensor_of_a_half_size_rig_enlarged(scene):
+    from dataclasses import replace
+
+    from envs.camera import Intrinsics
+
+    config = RenderConfig(width=W, height=H, spp=1, ir_spp=2, max_objects=4, denoise=False)
+    out = StereoRenderer(replace(config, ir_scale=2)).render(scene)
+    assert out.ir_left.shape == out.ir_right.shape == (H // 2, W // 2) and out.depth.shape == (H, W)
+    intr = scene.rig.intrinsics
+    half_rig = replace(scene.rig, intrinsics=Intrinsics(W // 2, H // 2, intr.fx / 2))
+    half_depth, _ = StereoRenderer(replace(config, width=W // 2, height=H // 2)).render_sensor_only(
+        replace(scene, rig=half_rig))
+    assert (half_depth > 0).any()
+    np.testing.assert_array_equal(out.depth, np.repeat(np.repeat(half_depth, 2, axis=0), 2, axis=1))
+    with pytest.raises(ValueError, match="ir_scale 5 must divide"):
+        RenderConfig(width=W, height=H, ir_scale=5)

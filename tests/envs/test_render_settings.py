@@ -39,8 +39,19 @@ def test_every_shipped_checkpoint_records_the_rendering_of_its_training_data(che
     generator = json.loads((checkpoint / "train.json").read_text())["data"]["generator"]
     assert recorded["spp"] == generator["spp"] and recorded["image_size"] == [generator["width"], generator["height"]]
     if "denoise" in generator:  # trained on denoised data: written by the training loop, today's defaults
-        assert recorded == generator_render_settings(generator)
+        written = generator_render_settings(generator)
+        assert recorded == {k: v for k, v in written.items() if k in recorded}  # keys added later are implied
+        assert not differences(recorded, written)
         assert not differences(recorded, render_settings(RenderConfig()))
     else:                       # they predate today's defaults
         assert recorded == BEFORE_ISSUE_14
         assert differences(recorded, render_settings(RenderConfig()))
+
+
+def test_a_record_without_the_later_keys_differs_from_a_faster_rendering():
+    old = {k: v for k, v in render_settings(RenderConfig()).items() if k not in ("ir_scale", "denoise_quality")}
+    assert not differences(old, render_settings(RenderConfig()))
+    assert differences(old, render_settings(RenderConfig(denoise_quality="fast"))) == {"denoise_quality": ("high", "fast")}
+    assert differences(old, render_settings(RenderConfig(ir_scale=2))) == {"ir_scale": (1, 2)}
+    raw = dict(old, denoise=False)
+    assert differences(raw, render_settings(RenderConfig(denoise=False))) == {}
