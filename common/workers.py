@@ -212,7 +212,7 @@ def ordered_map(fn: Callable, items: Iterable, workers: int = 1, initializer: Ca
                 if w.process.is_alive() or w.process.exitcode is None:
                     continue
                 key = w.key
-                if not w.ready or key is not None:  # idle, it is only replaced
+                if not w.ready or key is not None:  # died starting or on an item (an idle one is only replaced)
                     died = WorkerDied(w.item if w.ready else None, w.process.exitcode, w.note)
                     again = retry(w.item, died) if retry is not None and w.ready else None
                     if again is None:
