@@ -292,7 +292,7 @@ class MitsubaScene:
         p["table.bsdf.reflectance.to_uv"] = mi.ScalarTransform3f().scale([1.5 * env.table_uv_scale] * 2)
         self._set_texture("backdrop.bsdf.reflectance.data", env.backdrop, (c.texture_size, c.texture_size))
         self._set_texture("envmap.data", env.envmap, c.envmap_size)
-        p["envmap.scale"] = env.envmap_scale
+        p["envmap.scale"] = self._uniform(env.envmap_scale)
         self._place_backdrop(spec.rig, env.backdrop_distance)
         for k in range(c.max_lights):
             if k < len(env.lights):
@@ -329,6 +329,11 @@ class MitsubaScene:
         self.environment_params["backdrop.to_world"] = to_world
 
     # -- rendering ----------------------------------------------------------------------
+    def _uniform(self, value: float):
+        """`value` as an opaque JIT scalar (a kernel input, not a constant compiled into it), so
+        that the RGB and IR lightings of a scene share one path-tracing kernel; as is on scalar."""
+        return value if self.backend.name == "scalar" else self.dr.opaque(self.mi.Float, float(value))
+
     def set_lighting(self, mode: str) -> None:
         """"rgb": visible lights, projector off; "ir": projector on, visible light dimmed."""
         if self.spec is None:
@@ -339,8 +344,8 @@ class MitsubaScene:
             raise ValueError(f"unknown lighting mode {mode!r}")
         for k, radiance in self._radiances.items():
             p[f"light{k}.emitter.radiance.value"] = mi.Color3f(*(float(ambient * r) for r in radiance))
-        p["envmap.scale"] = ambient * self._envmap_scale
-        p["projector.scale"] = c.projector_power if mode == "ir" else 0.0
+        p["envmap.scale"] = self._uniform(ambient * self._envmap_scale)
+        p["projector.scale"] = self._uniform(c.projector_power if mode == "ir" else 0.0)
         # Emitter sampling: no light samples wasted on the dark projector in RGB, most on it in IR.
         p["projector.sampling_weight"] = 4.0 * c.max_lights if mode == "ir" else 0.0
         p.update()
