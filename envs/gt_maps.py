@@ -53,6 +53,16 @@ class ViewTruth:
     objects: list[ObjectTruth]
 
 
+PAD_UP_TO = 1 << 17
+"""Ray batches up to this size are padded to the next power of two (`padded_size`)."""
+
+
+def padded_size(n: int) -> int:
+    """The batch size `RayCaster.cast` traces n rays in: the next power of two up to PAD_UP_TO,
+    else n itself (a full image's rays are one fixed size per camera)."""
+    return 1 << (n - 1).bit_length() if 0 < n <= PAD_UP_TO else n
+
+
 class RayCaster:
     """Casts rays against a loaded `MitsubaScene` and labels what they hit."""
 
@@ -78,18 +88,23 @@ class RayCaster:
         o = np.broadcast_to(origins, dirs.shape)
         if self.scene.backend.name == "scalar":
             return self._cast_scalar(o, dirs, geometry)
-        ray = mi.Ray3f(mi.Point3f(np.ascontiguousarray(o.T, np.float32)),
-                       mi.Vector3f(np.ascontiguousarray(dirs.T, np.float32)))
+        n, size = len(dirs), padded_size(len(dirs))
+        # Extra copies of the first ray fill the batch to a size seen before: Dr.Jit compiles a
+        # kernel per batch size, and each ray's hit does not depend on the others in the batch.
+        o_pad = np.concatenate([o, np.broadcast_to(o[:1], (size - n, 3))]) if size > n else o
+        d_pad = np.concatenate([dirs, np.broadcast_to(dirs[:1], (size - n, 3))]) if size > n else dirs
+        ray = mi.Ray3f(mi.Point3f(np.ascontiguousarray(o_pad.T, np.float32)),
+                       mi.Vector3f(np.ascontiguousarray(d_pad.T, np.float32)))
         hit = self._scenes[geometry].ray_intersect_preliminary(ray, coherent=False)
         dr.eval(hit.t, hit.prim_index, hit.shape_index)
-        t = np.asarray(hit.t, np.float64)
+        t = np.asarray(hit.t, np.float64)[:n]
         valid = np.isfinite(t)
-        shape_index = np.asarray(hit.shape_index, np.int64)
+        shape_index = np.asarray(hit.shape_index, np.int64)[:n]
         index = np.full(len(t), MISS, np.int64)
         index[valid] = self._slot_lookup[geometry][shape_index[valid]]
         t = np.where(valid, t, np.inf)
         points = o + dirs * np.where(valid, t, 0.0)[:, None]
-        return index, t, points, np.asarray(hit.prim_index, np.int64)
+        return index, t, points, np.asarray(hit.prim_index, np.int64)[:n]
 
     def _cast_scalar(self, origins: np.ndarray, dirs: np.ndarray, geometry: str):
         """`cast` for the scalar backend: one ray at a time (slow; the vectorised backends batch)."""
