@@ -188,14 +188,14 @@ def ordered_map(fn: Callable, items: Iterable, workers: int = 1, initializer: Ca
         pool = [_Worker(ctx, fn, start_args) for _ in range(min(processes, len(items)))]
         pending, results, next_key = deque(enumerate(items)), {}, 0
         while next_key < len(items):
+            for w in pool:  # before yielding: the workers go on while the caller handles a result
+                if w.key is None and pending:
+                    w.give(*pending.popleft())
             while next_key in results:
                 yield results.pop(next_key)
                 next_key += 1
             if next_key >= len(items):
                 break
-            for w in pool:
-                if w.key is None and pending:
-                    w.give(*pending.popleft())
             busy = [w for w in pool if w.key is not None or not w.ready]
             wait([w.conn for w in busy] + [w.process.sentinel for w in busy])
             for i, w in enumerate(pool):
