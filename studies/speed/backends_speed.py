@@ -7,7 +7,8 @@ runs into a fresh temporary directory per backend; `--ray` starts a local Ray in
 `ray.init(num_cpus=2)`. Each backend reports the wall time of `eval.benchmark.run` (worker start
 included), its scenes per second, and whether its records equal those of `--workers 1` apart from
 latencies. The V-HACD hulls are warmed before any timing. Prints a table and writes JSON with the
-machine's CPU model, core count and 1-minute load average (wall time depends on the neighbours).
+machine's CPU model, core count and the 1-minute load average before and after each backend
+(wall time depends on the neighbours).
 """
 from __future__ import annotations
 
@@ -77,14 +78,15 @@ def main(argv: list[str] | None = None) -> int:
     reference = None
     with tempfile.TemporaryDirectory() as tmp:
         for backend in args.backends:
+            load_before = os.getloadavg()[0]
             seconds, records = time_backend(config, Path(tmp) / backend, backend)
             if reference is None:
                 reference = content(records)
             result["backends"][backend] = {"seconds": seconds, "scenes_per_second": args.scenes / seconds,
                                            "records": len(records),
-                                           "records_equal_to_first": content(records) == reference}
+                                           "records_equal_to_first": content(records) == reference,
+                                           "load_average_1min": [load_before, os.getloadavg()[0]]}
             print(f"{backend}: {seconds:.1f} s, {args.scenes / seconds:.3f} scenes/s", flush=True)
-    result["load_average_1min_after"] = os.getloadavg()[0]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out, json.dumps(result, indent=1) + "\n")
     first = args.backends[0]
