@@ -46,8 +46,8 @@ demo: install
 # (results/dfnet_validation); its render_settings.json says so, and the benchmark warns.
 # BENCH_OBJECTS: test scenes are taken in order until this many objects are evaluated (the last
 # scene whole): 400 paired grasp trials per estimator pair, about 160 scenes (2.5 objects each,
-# 101 in the first 40), for a paired-difference 95 % half-width near 6.5 points where 40 scenes
-# gave 12.9. BENCH_SCENES: the most scenes to try.
+# 101 in the first 40): the paired-difference 95 % half-width of KeyPose vs StereoPose, 12.9 points
+# over those 101, projects (by 1/sqrt(n)) to about 6.5. BENCH_SCENES: the most scenes to try.
 BENCH_OBJECTS ?= 400
 BENCH_SCENES ?= 200
 BENCH_RENDER ?=
