@@ -271,8 +271,12 @@ def stereopose_noback(**kwargs) -> StereoPoseEstimator:
 
 REFINED_SOLVER = {"axis_refine": "umeyama", "axis_refine_categories": "bottle"}
 """SolverConfig overrides of `stereopose_refined`: PnP's axis turned onto the axis of the 3D-3D fit
-of the triangulated matches, for bottles (`perception.stereopose.solver_axis`; chosen on
-validation scenes of train instances, docs/decisions.md)."""
+of the triangulated matches, for bottles (`perception.stereopose.solver_axis`). Chosen on
+validation scenes of train instances (`python -m studies.stereopose.validate --grid
+axis_refine=... --grid axis_refine_categories=...`): bottle 10deg5cm AP 28.6 -> 40.6 on
+bottle-only scenes (results/stereopose_validation_axis_extents_single) and 33.7 -> 51.7 on
+scenes drawn as the benchmark draws them (_mixed); the same turn loses on cups (85.5 -> 41.3)
+and mugs (34.9 -> 9.4), and the 'stereo_y' fit loses everywhere."""
 
 
 def stereopose_refined(solver: SolverConfig | dict | None = None, **kwargs) -> StereoPoseEstimator:

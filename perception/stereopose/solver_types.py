@@ -93,14 +93,20 @@ class SolverConfig:
     from stray reconstruction points."""
     extents_trim: float = 0.02
     """Quantile cut of 'trimmed' extents (ignored by the other modes)."""
-    mug_extents: str = "reconstruction"
+    mug_extents: str = "larger"
     """A mug's box, one of `solver_geometry.MUG_EXTENTS`: 'reconstruction', the box of the
     reconstructed shape (extents_from); 'prior', the box of the category's mean prior at the
     solved scale; 'larger', per axis the larger of the two (the prior always has its handle, which
-    a reconstruction that hedges the handle's direction leaves short)."""
+    a reconstruction that hedges the handle's direction leaves short). 'larger' was chosen on
+    validation scenes of train instances (`python -m studies.stereopose.validate --grid
+    mug_extents=reconstruction,prior,larger`, results/stereopose_validation_axis_extents_single and
+    _mixed): the mug's x extent (the handle's axis) over the truth, median / q10, 0.80 / 0.68 ->
+    0.89 / 0.80 on mug-only scenes and 0.83 / 0.70 -> 0.89 / 0.80 on benchmark-like scenes, with
+    3D50 AP unchanged (100.0, 86.2); 'prior' alone loses 3D50 (89.8)."""
     axis_refine: str = "none"
     """Decoupled mode: turn PnP's rotation so its axis (NOCS y) agrees with the triangulated
-    matches, one of `solver_axis.AXIS_REFINES` ('none': the paper's pipeline)."""
+    matches, one of `solver_axis.AXIS_REFINES` ('none': the paper's pipeline, the `stereopose`
+    estimator; `stereopose_refined` uses 'umeyama' for bottles, see its REFINED_SOLVER)."""
     axis_refine_max_deg: float = 180.0
     """A refined axis farther than this from PnP's (deg) is not used."""
     axis_refine_categories: str = "bottle+cup+mug"
