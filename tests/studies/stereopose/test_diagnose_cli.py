@@ -56,3 +56,19 @@ def test_validate_refuses_the_test_split_and_writes_its_tables(tiny_checkpoint, 
     assert result["chosen"]["point"] in result["tables"]
     assert (tmp_path / "v" / "validation.md").read_text().startswith("# StereoPose validation")
     assert len(result["records"][default]) == 2
+
+
+@pytest.mark.slow
+def test_diagnose_on_benchmark_like_scenes_measures_only_the_category(tiny_checkpoint, tmp_path, monkeypatch):
+    from studies.stereopose.diagnose import main
+
+    monkeypatch.setenv("TGRASP_CACHE_DIR", str(tmp_path / "cache"))
+    result = main(["--checkpoint", str(tiny_checkpoint), "--categories", "mug", "--objects", "2", "--split", "train",
+                   "--scenes", "mixed", *SMALL, "--out", str(tmp_path / "m.json")])
+    assert result["scenes"] == "mixed"
+    mug = result["categories"]["mug"]
+    assert {r["category"] for r in mug["records"]} == {"mug"}
+    assert mug["render"]["source"]["categories"] == ["bottle", "cup", "mug"]
+    measured = [r for r in mug["records"] if "skipped" not in r]
+    assert all(0.0 <= r["other_glass_fraction"] <= 1.0 and "groups" in r for r in measured)
+    assert set(mug["summary"]["groups"]) == {"pose", "occlusion", "crop_content", "context"}
