@@ -33,12 +33,13 @@ def _axes(title: str):
     return fig, axes
 
 
-def _save(fig, path) -> Path:
+def save_figure(fig, path, dpi: int = 100) -> Path:
+    """Lay out `fig`, write it atomically to `path` (parents created) and close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     try:
-        atomic_savefig(fig, path, dpi=100)
+        atomic_savefig(fig, path, dpi=dpi)
     finally:
         plt.close(fig)
     return path
@@ -57,7 +58,7 @@ def plot_curves(per_category: dict, thresholds: dict, path, title: str = "") -> 
         if curves:
             ax.plot(x, np.mean(curves, axis=0), "k--", label="mean")
     axes[-1].legend(loc="lower right")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_mean_curves(curves: dict, path, title: str = "mean AP over categories") -> Path:
@@ -71,4 +72,4 @@ def plot_mean_curves(curves: dict, path, title: str = "mean AP over categories")
             ax.plot(np.asarray(thresholds[tkey]) * scale, np.mean([c[kind] for c in per_cat.values()], axis=0),
                     label=est)
     axes[-1].legend(loc="lower right")
-    return _save(fig, path)
+    return save_figure(fig, path)

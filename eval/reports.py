@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 
 from assets import CATEGORIES
-from common.atomic import atomic_savefig
 from envs.camera import project
+from eval.plots import save_figure
 from eval.stats import wilson_interval
 
 
@@ -42,12 +42,7 @@ def grasp_bar_chart(records: list[dict], path: Path) -> Path | None:
     ax.set_ylim(0, 105)
     ax.set_title("Grasp success per estimator (95 % Wilson intervals)")
     ax.legend(fontsize=8, ncol=min(4, len(estimators)), loc="upper center", bbox_to_anchor=(0.5, -0.1), frameon=False)
-    fig.tight_layout()
-    try:
-        atomic_savefig(fig, path, dpi=110)
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def _box_edges(R: np.ndarray, t: np.ndarray, extents: np.ndarray) -> np.ndarray:
@@ -104,9 +99,4 @@ def qualitative_sheet(sheet: dict, path: Path) -> Path:
             axes[panel].set_title(f"{nocs[0][0]}: predicted {key.split('_')[1]} NOCS", fontsize=9)
     for a in axes:
         a.axis("off")
-    fig.tight_layout()
-    try:
-        atomic_savefig(fig, path, dpi=110)
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)

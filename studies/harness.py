@@ -14,6 +14,7 @@ from typing import Callable
 
 import numpy as np
 
+from common.atomic import atomic_write_text
 from eval.records import jsonable
 
 
@@ -21,6 +22,12 @@ def evaluated_objects(obs: dict, info: dict, min_pixels: int) -> list[dict]:
     """The objects seen by at least `min_pixels` first-hit pixels in both views (as the pose evaluation)."""
     right = dict(zip(*np.unique(obs["instance_mask_right"], return_counts=True)))
     return [o for o in info["objects"] if o["pixels"] >= min_pixels and right.get(o["slot"], 0) >= min_pixels]
+
+
+def skipped_record(o: dict, failures: dict, default: str = "no input") -> dict:
+    """The record of an evaluated object `o` the estimator made no input for (why: `failures[slot]`)."""
+    return {"category": o["category"], "instance": o["instance"], "slot": o["slot"],
+            "skipped": failures.get(o["slot"], default)}
 
 
 def object_counts(parser: argparse.ArgumentParser, objects: list[int], categories: list[str]) -> list[int]:
@@ -70,10 +77,18 @@ def run_categories(args: argparse.Namespace, counts: list[int], render: tuple,
 def write_report(out: Path, result: dict, title: str, header: str, lines: list[str]) -> None:
     """result as JSON at `out`, and the printed lines under `title` and `header` at out with .md."""
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(jsonable(result), indent=1) + "\n")
-    out.with_suffix(".md").write_text(f"# {title}\n\n`{result['command']}`\n\n{header}\n\n```\n"
-                                      + "\n".join(lines) + "\n```\n")
+    atomic_write_text(out, json.dumps(jsonable(result), indent=1) + "\n")
+    atomic_write_text(out.with_suffix(".md"), f"# {title}\n\n`{result['command']}`\n\n{header}\n\n```\n"
+                      + "\n".join(lines) + "\n```\n")
     print(f"wrote {out} and {out.with_suffix('.md')} ({result['wall_s']:.0f} s)")
+
+
+def write_validation(out: Path, result: dict, markdown: str) -> None:
+    """A validation command's result as out/validation.json and its table as out/validation.md."""
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "validation.json", json.dumps(jsonable(result), indent=1) + "\n")
+    atomic_write_text(out / "validation.md", markdown)
+    print(f"wrote {out}/validation.json and validation.md")
 
 
 def fmt(v, digits: int = 3) -> str:

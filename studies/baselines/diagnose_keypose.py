@@ -28,7 +28,7 @@ import numpy as np
 
 from assets import CATEGORIES, SYMMETRIC
 from studies.baselines.diagnose_points_object import missed, pose_figures
-from studies.harness import evaluated_objects, fmt, object_counts, run_categories
+from studies.harness import evaluated_objects, fmt, object_counts, run_categories, skipped_record
 from studies.stereopose.diagnose_stats import distribution, fraction
 from studies.scene_cache import add_scene_arguments
 
@@ -91,8 +91,7 @@ def diagnose_scene(estimator, obs_dict: dict, info: dict, min_pixels: int) -> li
     for o in evaluated_objects(obs_dict, info, min_pixels):
         slot = o["slot"]
         if slot not in row:
-            records.append({"category": o["category"], "instance": o["instance"], "slot": slot,
-                            "skipped": estimator.last_failures.get(slot, "no input")})
+            records.append(skipped_record(o, estimator.last_failures))
             continue
         k = row[slot]
         _, _, box_l, box_r = net.objects[k]

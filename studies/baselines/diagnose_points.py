@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from studies.baselines.diagnose_points_object import FITS, diagnose_points_object, truth_in_crop
-from studies.harness import evaluated_objects, fmt, object_counts, run_categories
+from studies.harness import evaluated_objects, fmt, object_counts, run_categories, skipped_record
 from studies.stereopose.diagnose import DIRECTIONS, yaw_figures
 from studies.stereopose.diagnose_stats import distribution, fraction
 from studies.scene_cache import add_scene_arguments
@@ -55,8 +55,7 @@ def diagnose_scene(estimator, obs_dict: dict, info: dict, min_pixels: int) -> li
     for o in evaluated_objects(obs_dict, info, min_pixels):
         slot = o["slot"]
         if slot not in row:
-            records.append({"category": o["category"], "instance": o["instance"], "slot": slot,
-                            "skipped": estimator.last_failures.get(slot, "no input")})
+            records.append(skipped_record(o, estimator.last_failures))
             continue
         k = row[slot]
         truth, valid = truth_in_crop(info["maps"], net.boxes[k], estimator.config.model.crop_size,

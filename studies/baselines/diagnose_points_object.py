@@ -14,15 +14,8 @@ import numpy as np
 
 from assets import SYMMETRIC
 from studies.stereopose.diagnose_objects import BODY_MARGIN, axis_scaled, object_axis
-from studies.stereopose.diagnose_stats import (
-    best_fit_yaw,
-    channel_mae,
-    handle_camera_angle_deg,
-    handle_direction,
-    rotate_xz,
-    spread_ratio_xz,
-    xz_about,
-)
+from studies.stereopose.diagnose_stats import (best_fit_yaw, channel_mae, handle_camera_angle_deg, handle_direction,
+                                               rotate_xz, spread_ratio_xz, xz_about)
 from perception.crops import CropBox, crop_image
 from perception.similarity import SimilarityError, extents_from_reconstruction, nocs_pose, ransac_similarity
 from perception.stereopose.crop_samples import canonical_yaw, rotate_nocs

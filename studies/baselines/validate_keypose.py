@@ -16,13 +16,12 @@ record) and OUT/validation.md.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
 
-from eval.records import jsonable
+from studies.harness import write_validation
 from studies.scene_cache import add_validation_arguments, check_validation_arguments
 from studies.stereopose.validate import COLUMNS, ap_table
 from perception.baselines.keypose.score import KEYPOSE_SCORES, keypose_score
@@ -118,9 +117,7 @@ def main(argv: list[str] | None = None) -> dict:
               "checkpoint": str(checkpoint), "seed": args.seed, "objects_per_category": args.objects,
               "chosen": chosen, "default": DEFAULT_SCORE, "tables": tables, "render": render,
               "records": rows, "wall_s": time.perf_counter() - start}
-    (args.out / "validation.json").write_text(json.dumps(jsonable(result), indent=1) + "\n")
-    (args.out / "validation.md").write_text(md)
-    print(f"wrote {args.out}/validation.json and validation.md")
+    write_validation(args.out, result, md)
     return result
 
 

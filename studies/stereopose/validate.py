@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import json
 import sys
 import time
 from dataclasses import asdict, replace
@@ -36,10 +35,9 @@ from pathlib import Path
 import numpy as np
 
 from assets import CATEGORIES, SYMMETRIC
-from eval.records import jsonable
 from perception.stereopose.pose_score import SCORES, pose_score
 from perception.stereopose.solver_types import PoseSolution, SolverConfig
-from studies.harness import evaluated_objects
+from studies.harness import evaluated_objects, write_validation
 from studies.scene_cache import add_validation_arguments, check_validation_arguments
 from studies.stereopose.overrides import parse_overrides
 
@@ -288,9 +286,7 @@ def main(argv: list[str] | None = None) -> dict:
               "chosen": {"score": score, "point": point},
               "default": {"score": default.score, "point": default_point}, "tables": tables, "render": render,
               "records": rows, "wall_s": time.perf_counter() - start}
-    (args.out / "validation.json").write_text(json.dumps(jsonable(result), indent=1) + "\n")
-    (args.out / "validation.md").write_text(md)
-    print(f"wrote {args.out}/validation.json and validation.md")
+    write_validation(args.out, result, md)
     return result
 
 

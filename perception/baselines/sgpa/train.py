@@ -14,10 +14,8 @@ from __future__ import annotations
 from perception.baselines.sgpa.config import get_sgpa_config
 from perception.baselines.sgpa.loss import SGPALoss
 from perception.baselines.sgpa.model import SGPANet
-from perception.baselines.spd.data import spd_stream
-from perception.baselines.spd.train import nocs_l1, spd_loss_fn
+from perception.baselines.spd.train import point_training
 from perception.stereopose.shards import read_manifest
-from perception.training.streams import stream_training
 from perception.training.cli import TrainCommand
 from perception.training.loop import ModelTraining, TrainRun
 
@@ -27,11 +25,7 @@ CURVE_TERMS = ("total", "corr", "chamfer", "entropy", "deform", "lowrank")
 def sgpa_training(run: TrainRun) -> ModelTraining:
     """The SGPA network of `run.config` with its loss and SPD's crop-shard stream."""
     config = run.config
-    loss = SGPALoss(config.loss, config.model.point_unit)
-    return stream_training(run, title="SGPA", model=SGPANet(config.model), loss=spd_loss_fn(loss),
-                           open_stream=lambda root, **options: spd_stream(root, config, **options)[0],
-                           manifest_of=read_manifest, curve_terms=CURVE_TERMS,
-                           info={"depth": "left_depth (exact) with corrupt_depth augmentation"}, val_extra=nocs_l1)
+    return point_training(run, "SGPA", SGPANet(config.model), SGPALoss(config.loss, config.model.point_unit), CURVE_TERMS)
 
 
 COMMAND = TrainCommand(module="perception.baselines.sgpa.train", doc=__doc__, presets=get_sgpa_config,

@@ -38,13 +38,19 @@ def nocs_l1(model: SPDNet, batch: dict[str, torch.Tensor]) -> dict[str, torch.Te
     return {"nocs_l1": (model.forward_batch(batch)["nocs"] - batch["nocs"]).abs().sum(-1).mean()}
 
 
+def point_training(run: TrainRun, title: str, model: SPDNet, loss, curve_terms: tuple[str, ...]) -> ModelTraining:
+    """A point-cloud network (SPD or SGPA) on SPD's crop-shard stream: exact `left_depth` with
+    `corrupt_depth` augmentation, validated by the points' NOCS L1."""
+    config = run.config
+    return stream_training(run, title=title, model=model, loss=spd_loss_fn(loss),
+                           open_stream=lambda root, **options: spd_stream(root, config, **options)[0],
+                           manifest_of=read_manifest, curve_terms=curve_terms,
+                           info={"depth": "left_depth (exact) with corrupt_depth augmentation"}, val_extra=nocs_l1)
+
+
 def spd_training(run: TrainRun) -> ModelTraining:
     """The SPD network of `run.config` with its loss and crop-shard stream."""
-    config = run.config
-    return stream_training(run, title="SPD", model=SPDNet(config.model), loss=spd_loss_fn(SPDLoss(config.loss)),
-                           open_stream=lambda root, **options: spd_stream(root, config, **options)[0],
-                           manifest_of=read_manifest, curve_terms=CURVE_TERMS,
-                           info={"depth": "left_depth (exact) with corrupt_depth augmentation"}, val_extra=nocs_l1)
+    return point_training(run, "SPD", SPDNet(run.config.model), SPDLoss(run.config.loss), CURVE_TERMS)
 
 
 COMMAND = TrainCommand(module="perception.baselines.spd.train", doc=__doc__, presets=get_spd_config,
