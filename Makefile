@@ -52,7 +52,7 @@ BENCH_OBJECTS ?= 400
 BENCH_SCENES ?= 200
 BENCH_RENDER ?=
 bench: install
-	$(PY) -m eval.benchmark --estimators stereopose spd_completed sgpa_completed keypose oracle \
+	$(PY) -m eval.benchmark --estimators stereopose stereopose_refined spd_completed sgpa_completed keypose oracle \
 		--split test --objects $(BENCH_OBJECTS) --scenes $(BENCH_SCENES) --workers $(JOBS) $(BENCH_RENDER) \
 		--out out/bench
 
