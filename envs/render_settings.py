@@ -25,10 +25,10 @@ dark lights took emitter samples."""
 IMPLIED = {"ir_scale": 1, "denoise_quality": "high"}
 """The value of a key for a record written before the key existed (every such rendering had it)."""
 
-BEFORE_ISSUE_14 = {"image_size": [640, 480], "spp": 16, "ir_spp": 8, "denoise": False, "denoise_guides": "none",
+RAW_16SPP_RENDER = {"image_size": [640, 480], "spp": 16, "ir_spp": 8, "denoise": False, "denoise_guides": "none",
                    "sampler": "independent", "max_depth": 16, "sample_dark_lights": True}
-"""The rendering of the earlier RenderConfig defaults (16 spp raw, 8-spp IR, dark lights sampled),
-which the DFNet checkpoint's data had; spp and image size are in each train.json's data generator."""
+"""The rendering the DFNet checkpoint's data had (16 spp raw, 8-spp IR, dark lights sampled); spp
+and image size are in each train.json's data generator."""
 
 
 def render_settings(config: RenderConfig) -> dict:

@@ -1,6 +1,6 @@
 """Speed of the renderer per stage, and the llvm / scalar ratio; with `--quality`, view quality.
 
-    python -m studies.render.speed_render [--scenes 5] [--width 640 --height 480] [--spp 4] [--compare-old] [--out FILE.json]
+    python -m studies.render.speed_render [--scenes 5] [--width 640 --height 480] [--spp 4] [--out FILE.json]
     python -m studies.render.speed_render --quality [--scenes 3] [--out results/render_quality.json]
 
 Renders `--scenes` random physics-settled scenes (after one warm-up scene that compiles the
@@ -23,12 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
-from studies.render import render_quality
+from common.atomic import atomic_write_text
+
 from envs.camera import Intrinsics
 from envs.mitsuba_scene import RenderConfig
 from physics.world import PhysicsWorld
 from envs.renderer import StereoRenderer
 from envs.scene_sampler import SceneSampling, compose_scene, sample_assets
+from studies.render import render_quality
 
 
 def random_specs(n: int, seed: int, width: int, height: int) -> list:
@@ -53,8 +55,6 @@ def rgb_seconds(renderer: StereoRenderer, spec, spp: int) -> float:
     return time.perf_counter() - start
 
 
-OLD_DEFAULTS = dict(spp=16, ir_spp=8, denoise=False, sample_dark_lights=True)
-"""The earlier RenderConfig defaults, which the DFNet checkpoint's data had (for `--compare-old`)."""
 
 
 def observation_row(renderer: StereoRenderer, spec) -> dict:
@@ -94,8 +94,6 @@ def main(argv: list[str] | None = None) -> None:
                         help="folder keeping the reference renders between runs")
     parser.add_argument("--ratio-size", type=int, nargs=2, default=(160, 120))
     parser.add_argument("--seed", type=int, default=7)
-    parser.add_argument("--compare-old", action="store_true",
-                        help="also time the pre-issue-14 defaults (16 spp raw, 8 spp IR), interleaved per scene")
     parser.add_argument("--out", type=Path, default=Path("out/speed_render.json"))
     args = parser.parse_args(argv)
     if args.quality:
@@ -109,15 +107,7 @@ def main(argv: list[str] | None = None) -> None:
                           sampler=args.sampler, denoise=not args.no_denoise)
     renderer = StereoRenderer(config)
     renderer.render(specs[0])  # warm-up: kernel compilation, denoiser network
-    old = None
-    if args.compare_old:
-        old = StereoRenderer(RenderConfig(width=args.width, height=args.height, **OLD_DEFAULTS))
-        old.render(specs[0])
-    rows, old_rows = [], []
-    for spec in specs[1:]:
-        rows.append(observation_row(renderer, spec))
-        if old is not None:
-            old_rows.append(observation_row(old, spec))
+    rows = [observation_row(renderer, spec) for spec in specs[1:]]
     mean = mean_rows(rows)
 
     w, h = args.ratio_size
@@ -133,21 +123,17 @@ def main(argv: list[str] | None = None) -> None:
               "sampler": args.sampler, "denoise": config.denoise, "threads": dr.thread_count(),
               "load_average_1_5_15min": {"before": list(load_before), "after": list(os.getloadavg())},
               "scenes": args.scenes, "mean_seconds": mean, "per_scene": rows,
-              **({"old_defaults": {"config": OLD_DEFAULTS, "mean_seconds": mean_rows(old_rows), "per_scene": old_rows,
-                                   "total_ratio_new_over_old": mean["total"] / mean_rows(old_rows)["total"]}}
-                 if old_rows else {}),
               "rgb_time_ratio": {"size": [w, h], "seconds": ratio,
                                  "scalar_over_fast": ratio["scalar"] / ratio[renderer.backend]}}
     print(f"backend {renderer.backend}, {args.width}x{args.height}, {args.spp} spp RGB ({args.sampler}, "
           f"denoise {config.denoise}), {args.ir_spp} spp IR, {dr.thread_count()} threads, "
           f"mean of {args.scenes} scenes, "
           f"load average {load_before[0]:.2f} before, {os.getloadavg()[0]:.2f} after:")
-    old_mean = mean_rows(old_rows) if old_rows else {}
     for k, v in mean.items():
-        print(f"  {k:30} {v:6.2f} s" + (f"   (old defaults, interleaved: {old_mean[k]:6.2f} s)" if old_mean else ""))
+        print(f"  {k:30} {v:6.2f} s")
     print(f"  scalar / {renderer.backend} RGB time at {w}x{h}: {result['rgb_time_ratio']['scalar_over_fast']:.1f}x")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(result, indent=1))
+    atomic_write_text(args.out, json.dumps(result, indent=1))
 
 
 def quality_main(args: argparse.Namespace) -> None:

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from envs.mitsuba_scene import RenderConfig
-from envs.render_settings import (BEFORE_ISSUE_14, KEYS, describe, differences, generator_render_settings,
+from envs.render_settings import (RAW_16SPP_RENDER, KEYS, describe, differences, generator_render_settings,
                                   read_render_settings, render_settings, write_render_settings)
 
 CHECKPOINTS = sorted((Path(__file__).resolve().parents[2] / "assets" / "checkpoints").iterdir())
@@ -44,7 +44,7 @@ def test_every_shipped_checkpoint_records_the_rendering_of_its_training_data(che
         assert not differences(recorded, written)
         assert not differences(recorded, render_settings(RenderConfig()))
     else:                       # they predate today's defaults
-        assert recorded == BEFORE_ISSUE_14
+        assert recorded == RAW_16SPP_RENDER
         assert differences(recorded, render_settings(RenderConfig()))
 
 

@@ -107,11 +107,11 @@ def test_validation_scenes_are_not_training_scenes():
 
 
 def test_runs_render_as_the_checkpoint_was_trained_unless_told_otherwise(tmp_path):
-    from envs.render_settings import BEFORE_ISSUE_14, write_render_settings
+    from envs.render_settings import RAW_16SPP_RENDER, write_render_settings
     from studies.scene_cache import render_choice
 
     assert render_choice(tmp_path, None, ["denoise=true"], True) == (None, (("denoise", True),))  # no record
-    write_render_settings(tmp_path, BEFORE_ISSUE_14)
+    write_render_settings(tmp_path, RAW_16SPP_RENDER)
     spp, overrides = render_choice(tmp_path, None, [], True)
     assert spp == 16 and dict(overrides)["denoise"] is False and dict(overrides)["sample_dark_lights"] is True
     spp, overrides = render_choice(tmp_path, 8, ["denoise=true"], True)
