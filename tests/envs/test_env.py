@@ -14,7 +14,9 @@ def make(env_id="envs:TransparentGrasp-v0", **kwargs):
     return gym.make(env_id, **{**SMALL, **kwargs})
 
 
-@pytest.mark.parametrize("env_id", list(ENV_IDS))
+# the category-split ids differ from the first only in `categories`: end-to-end tier
+@pytest.mark.parametrize("env_id", [env_id if k == 0 else pytest.param(env_id, marks=pytest.mark.slow)
+                                    for k, env_id in enumerate(ENV_IDS)])
 def test_env_checker_passes(env_id):
     env = make(f"envs:{env_id}", depth_sensor="heuristic")
     check_env(env.unwrapped, skip_render_check=False)
@@ -128,6 +130,7 @@ def test_random_action_episode_runs_to_the_time_limit():
     env.close()
 
 
+@pytest.mark.slow  # end to end: gymnasium's AsyncVectorEnv in two processes
 def test_async_vector_env_with_two_workers():
     envs = gym.vector.AsyncVectorEnv([lambda: make(depth_sensor="heuristic") for _ in range(2)])
     obs, infos = envs.reset(seed=[0, 1])

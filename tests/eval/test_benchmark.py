@@ -41,6 +41,7 @@ def test_workers_one_and_two_write_identical_records(tmp_path):
     assert any(r["pred"] is not None for r in one if r["estimator"] == "keypose")
 
 
+@pytest.mark.slow  # end to end: kill -9 of a benchmark process, then its resume
 def test_a_killed_run_resumes_without_loss_or_duplication(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "eval.benchmark", "--estimators", "oracle", "--out", str(out), "--no-grasp",
@@ -74,6 +75,7 @@ def example_plugin():
     subprocess.run([*pip, "uninstall", "-y", "tgrasp-plugin-example"], check=True)
 
 
+@pytest.mark.slow  # end to end: pip installs the example plug-in
 def test_the_example_plugin_runs_by_name(example_plugin, tmp_path):
     result = subprocess.run([sys.executable, "-m", "eval.benchmark", "--estimators", example_plugin, "oracle",
                              "--out", str(tmp_path), *CLI_SMALL, "--scenes", "2"], cwd=ROOT, capture_output=True, text=True)

@@ -31,6 +31,7 @@ def toy(tmp_path_factory):
     return run.returncode, out, run.stdout + run.stderr
 
 
+@pytest.mark.slow  # end to end: the GPU command's toy pipeline (about a minute)
 def test_toy_run_passes_every_stage(toy):
     code, out, printed = toy
     summary = json.loads((out / "summary.json").read_text())
@@ -40,6 +41,7 @@ def test_toy_run_passes_every_stage(toy):
     assert summary["mode"] == "toy" and summary["outputs"]["checkpoint/model.pt"] > 0
 
 
+@pytest.mark.slow  # end to end: the GPU command's toy pipeline (about a minute)
 def test_toy_run_writes_a_loadable_checkpoint_and_its_record(toy):
     from perception.stereopose.checkpoint import load_model
 
@@ -53,6 +55,7 @@ def test_toy_run_writes_a_loadable_checkpoint_and_its_record(toy):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow  # end to end: the GPU command's toy pipeline (about a minute)
 def test_toy_run_reports_the_timings_and_evaluations(toy):
     _, out, _ = toy
     timings = json.loads((out / "timings.json").read_text())
@@ -111,6 +114,7 @@ def test_planned_steps_fit_the_seconds():
         planned_steps(10.0, 0.0)
 
 
+@pytest.mark.slow  # end to end: a stage process killed at its deadline
 def test_a_stage_past_its_deadline_is_stopped_with_its_children(tmp_path):
     pid_file = tmp_path / "grandchild.pid"
     child = ("import subprocess, sys, time; "
@@ -177,6 +181,7 @@ def _wheel(folder: Path, name: str, requires: tuple[str, ...] = ()) -> None:
             z.writestr(path, text)
 
 
+@pytest.mark.slow  # end to end: pip installs into a scratch venv
 def test_set_up_installs_only_what_is_missing_with_its_requirements(tmp_path):
     import numpy
 
