@@ -70,11 +70,12 @@ class SegmenterConfig(RunConfig, model=SegmenterModelConfig, loss=SegmenterLossC
 class InstanceConfig:
     """How per-pixel maps become instances and how views are associated (no training involved)."""
 
-    fg_threshold: float = 0.5
-    """A pixel is glass when 1 − p(background) exceeds this."""
-    boundary_threshold: float = 0.5
+    fg_threshold: float = 0.4
+    """A pixel is glass when 1 − p(background) exceeds this (chosen on validation scenes,
+    docs/decisions.md)."""
+    boundary_threshold: float = 0.3
     """A glass pixel is a boundary pixel when p(boundary) exceeds this; cores are glass minus boundary."""
-    min_core_px: int = 12
+    min_core_px: int = 24
     """Cores smaller than this (input-resolution px) are dropped."""
     min_instance_px: int = 30
     """Instances smaller than this (input-resolution px) are dropped."""
