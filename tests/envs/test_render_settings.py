@@ -42,7 +42,10 @@ def test_every_shipped_checkpoint_records_the_rendering_of_its_training_data(che
         written = generator_render_settings(generator)
         assert recorded == {k: v for k, v in written.items() if k in recorded}  # keys added later are implied
         assert not differences(recorded, written)
-        assert not differences(recorded, render_settings(RenderConfig()))
+        current = differences(recorded, render_settings(RenderConfig()))
+        if checkpoint.name == "segmenter":  # resizes every view to its input: trained on renders at that size
+            current.pop("image_size", None)
+        assert not current
     else:                       # they predate today's defaults
         assert recorded == RAW_16SPP_RENDER
         assert differences(recorded, render_settings(RenderConfig()))
