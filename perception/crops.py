@@ -78,3 +78,20 @@ def crop_image(image: np.ndarray, box: CropBox, crop_size: int, nearest: bool = 
     M = np.array([[scale, 0.0, box.u0 + 0.5 * scale], [0.0, scale, box.v0 + 0.5 * scale]])
     flags = (cv2.INTER_NEAREST if nearest else cv2.INTER_LINEAR) | cv2.WARP_INVERSE_MAP
     return cv2.warpAffine(src, M, (crop_size, crop_size), flags=flags, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+
+
+def crop_window(objects: np.ndarray, size: tuple[int, int], rng: np.random.Generator,
+                object_probability: float) -> tuple[int, int]:
+    """Top-left (x0, y0) of a (W, H) = `size` window inside an (H', W') frame (`objects`: its object pixels), centred on a random
+    object pixel (clipped to the frame) with probability `object_probability`, else uniform."""
+    w, h = size
+    frame_h, frame_w = objects.shape
+    if w > frame_w or h > frame_h:
+        raise ValueError(f"training crop {w}x{h} exceeds the {frame_w}x{frame_h} frame")
+    ys, xs = np.nonzero(objects)
+    if len(ys) and rng.random() < object_probability:
+        k = rng.integers(len(ys))
+        x0, y0 = int(xs[k]) - w // 2, int(ys[k]) - h // 2
+    else:
+        x0, y0 = int(rng.integers(frame_w - w + 1)), int(rng.integers(frame_h - h + 1))
+    return int(np.clip(x0, 0, frame_w - w)), int(np.clip(y0, 0, frame_h - h))

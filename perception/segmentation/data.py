@@ -17,24 +17,8 @@ from perception.baselines.shard_stream import ShardStream
 from perception.segmentation.config import SegmenterDataConfig
 from perception.segmentation.shards import load_segmentation_shard, read_segmentation_manifest
 from perception.segmentation.targets import boundary_map, class_map
+from perception.crops import crop_window
 from perception.stereopose.preprocess import colour_jitter, normalize_rgb
-
-
-def crop_origin(objects: np.ndarray, size: tuple[int, int], rng: np.random.Generator,
-                object_probability: float) -> tuple[int, int]:
-    """Top-left (x0, y0) of a (W, H) = `size` window inside the frame, centred on a random object
-    pixel (clipped to the frame) with probability `object_probability`, else uniform."""
-    w, h = size
-    frame_h, frame_w = objects.shape
-    if w > frame_w or h > frame_h:
-        raise ValueError(f"training crop {w}x{h} exceeds the {frame_w}x{frame_h} views")
-    ys, xs = np.nonzero(objects)
-    if len(ys) and rng.random() < object_probability:
-        k = rng.integers(len(ys))
-        x0, y0 = int(xs[k]) - w // 2, int(ys[k]) - h // 2
-    else:
-        x0, y0 = int(rng.integers(frame_w - w + 1)), int(rng.integers(frame_h - h + 1))
-    return int(np.clip(x0, 0, frame_w - w)), int(np.clip(y0, 0, frame_h - h))
 
 
 def prepare_view(arrays: dict[str, np.ndarray], i: int, rng: np.random.Generator, config: SegmenterDataConfig,
@@ -52,7 +36,7 @@ def prepare_view(arrays: dict[str, np.ndarray], i: int, rng: np.random.Generator
         if config.flip and rng.random() < 0.5:
             rgb, classes, boundary = rgb[:, ::-1], classes[:, ::-1], boundary[:, ::-1]
         if config.train_crop[0] > 0 and config.train_crop[1] > 0:
-            x0, y0 = crop_origin(classes > 0, config.train_crop, rng, config.object_crop_probability)
+            x0, y0 = crop_window(classes > 0, config.train_crop, rng, config.object_crop_probability)
             w, h = config.train_crop
             rgb, classes, boundary = (a[y0:y0 + h, x0:x0 + w] for a in (rgb, classes, boundary))
     return {"rgb": normalize_rgb(rgb, config.rgb_mean, config.rgb_std),

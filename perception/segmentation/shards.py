@@ -8,12 +8,11 @@ of both views and `baseline` the stereo baseline (m).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from perception.training.shard_format import data_spec, empty_arrays, load_arrays, read_manifest_json
+from perception.training.shard_format import FrameManifest, empty_arrays, load_arrays, read_frame_manifest
 from perception.training.shard_writer import write_npz
 
 FORMAT = "segmentation-shards-v1"
@@ -31,38 +30,9 @@ SEGMENTATION_FIELDS: dict[str, tuple[tuple[str, ...], str]] = {
 """Array name -> (symbolic shape, dtype)."""
 
 
-@dataclass(frozen=True)
-class SegmentationManifest:
-    """A parsed manifest.json."""
-
-    root: Path
-    width: int
-    height: int
-    max_objects: int
-    split: str
-    shards: tuple[tuple[Path, int], ...]
-    raw: dict
-
-    @property
-    def samples(self) -> int:
-        """Scenes (each gives two views)."""
-        return sum(n for _, n in self.shards)
-
-    def spec(self) -> dict:
-        """The data spec for train.json: the manifest without its shard list, plus totals."""
-        return data_spec(self.raw, self.root, len(self.shards), self.samples)
-
-
-def read_segmentation_manifest(root: str | Path) -> SegmentationManifest:
-    """Parse DIR/manifest.json; FileNotFoundError / ValueError naming the problem."""
-    root = Path(root)
-    path, raw = read_manifest_json(root, FORMAT, ("width", "height", "max_objects", "split"),
-                                   "python -m perception.segmentation.datagen")
-    shards = [(root / e["file"], int(e["samples"])) for e in raw["shards"] if int(e["samples"]) > 0]
-    if not shards:
-        raise ValueError(f"{path}: lists no non-empty shard")
-    return SegmentationManifest(root, int(raw["width"]), int(raw["height"]), int(raw["max_objects"]),
-                                str(raw["split"]), tuple(shards), raw)
+def read_segmentation_manifest(root: str | Path) -> FrameManifest:
+    """Parse DIR/manifest.json of this format; FileNotFoundError / ValueError naming the problem."""
+    return read_frame_manifest(root, FORMAT, "python -m perception.segmentation.datagen")
 
 
 def _sizes(height: int, width: int, max_objects: int) -> dict[str, int]:

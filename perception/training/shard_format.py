@@ -7,6 +7,7 @@ digits ('3'); `concrete_shape` resolves it against the sizes of one shard.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -72,3 +73,38 @@ def data_spec(raw: dict, root: Path, n_shards: int, samples: int) -> dict:
     spec = {k: v for k, v in raw.items() if k != "shards"}
     spec.update(path=str(root), n_shards=n_shards, samples=samples)
     return spec
+
+
+@dataclass(frozen=True)
+class FrameManifest:
+    """A parsed manifest.json of a full-frame format (depth frames, segmentation views): frames of
+    width x height with up to `max_objects` slots, from one split."""
+
+    root: Path
+    width: int
+    height: int
+    max_objects: int
+    split: str
+    shards: tuple[tuple[Path, int], ...]
+    raw: dict
+
+    @property
+    def samples(self) -> int:
+        """Records over all shards (frames, or scenes of two views)."""
+        return sum(n for _, n in self.shards)
+
+    def spec(self) -> dict:
+        """The data spec for train.json: the manifest without its shard list, plus totals."""
+        return data_spec(self.raw, self.root, len(self.shards), self.samples)
+
+
+def read_frame_manifest(root: str | Path, fmt: str, how_to_make: str) -> FrameManifest:
+    """Parse DIR/manifest.json of a full-frame format `fmt`; FileNotFoundError / ValueError naming
+    the problem (see `read_manifest_json`), also for a manifest that lists no non-empty shard."""
+    root = Path(root)
+    path, raw = read_manifest_json(root, fmt, ("width", "height", "max_objects", "split"), how_to_make)
+    shards = [(root / e["file"], int(e["samples"])) for e in raw["shards"] if int(e["samples"]) > 0]
+    if not shards:
+        raise ValueError(f"{path}: lists no non-empty shard")
+    return FrameManifest(root, int(raw["width"]), int(raw["height"]), int(raw["max_objects"]), str(raw["split"]),
+                         tuple(shards), raw)

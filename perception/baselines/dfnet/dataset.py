@@ -15,6 +15,7 @@ import numpy as np
 from perception.baselines.dfnet.shards import load_depth_shard, read_depth_manifest
 from perception.baselines.dfnet.config import DepthDataConfig
 from perception.baselines.shard_stream import ShardStream
+from perception.crops import crop_window
 from perception.stereopose.preprocess import colour_jitter, normalize_rgb
 
 
@@ -23,23 +24,6 @@ def flip_intrinsics(K: np.ndarray, width: int) -> np.ndarray:
     out = np.array(K, np.float32)
     out[0, 2] = (width - 1) - out[0, 2]
     return out
-
-
-def crop_window(objects: np.ndarray, size: tuple[int, int], rng: np.random.Generator,
-                object_probability: float) -> tuple[int, int]:
-    """Top-left (x0, y0) of a (W, H) = `size` window inside the (H', W') frame, centred on a random
-    object pixel (clipped to the frame) with probability `object_probability`, else uniform."""
-    w, h = size
-    frame_h, frame_w = objects.shape
-    if w > frame_w or h > frame_h:
-        raise ValueError(f"training crop {w}x{h} exceeds the {frame_w}x{frame_h} frames")
-    ys, xs = np.nonzero(objects)
-    if len(ys) and rng.random() < object_probability:
-        k = rng.integers(len(ys))
-        x0, y0 = int(xs[k]) - w // 2, int(ys[k]) - h // 2
-    else:
-        x0, y0 = int(rng.integers(frame_w - w + 1)), int(rng.integers(frame_h - h + 1))
-    return int(np.clip(x0, 0, frame_w - w)), int(np.clip(y0, 0, frame_h - h))
 
 
 def prepare_depth_frame(arrays: dict[str, np.ndarray], i: int, rng: np.random.Generator,

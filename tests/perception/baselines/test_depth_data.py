@@ -4,7 +4,8 @@ import pytest
 from assets import CATEGORIES
 from eval.depth_metrics import depth_metrics
 from perception.baselines.dfnet.datagen import generate
-from perception.baselines.dfnet.dataset import crop_window, prepare_depth_frame
+from perception.baselines.dfnet.dataset import prepare_depth_frame
+from perception.crops import crop_window
 from perception.baselines.dfnet.frames import FrameConfig, downsample_frame, downsampled_intrinsics
 from perception.baselines.dfnet.shards import load_depth_shard, read_depth_manifest
 from perception.baselines.dfnet.config import DepthDataConfig
