@@ -1,5 +1,6 @@
 """The ablation study: its rows, its resumable training of what is missing, its paired table."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -88,7 +89,8 @@ def test_only_missing_variants_are_trained_and_the_records_are_kept(tmp_path, mo
     real = training.subprocess.run
     monkeypatch.setattr(training.subprocess, "run", lambda cmd, **kw: calls.append(cmd) or real(cmd, **kw))
     runs = training.train_missing(budget, [Variant(1, 0), Variant(8, 0)], out, parallel=2)
-    assert len(calls) == 2 and "--no-back-view" in calls[0] and "--no-back-view" not in calls[1]
+    by_variant = {Path(cmd[cmd.index("--out") + 1]).name: cmd for cmd in calls}  # the two run in parallel
+    assert len(calls) == 2 and "--no-back-view" in by_variant["row1_seed0"] and "--no-back-view" not in by_variant["row8_seed0"]
     for name in ("row1_seed0", "row8_seed0"):
         record = json.loads((out / name / "train.json").read_text())
         assert record["finished"] and record["steps"] == 2 and (runs[name] / "model.pt").exists()
