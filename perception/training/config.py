@@ -44,6 +44,8 @@ class TrainConfig:
     """Steps between loss-log lines (means over the interval)."""
     checkpoint_every: int = 1000
     """Steps between checkpoints and loss-curve plots (a kill -9 loses at most this many steps)."""
+    snapshot_every: int = 0
+    """Steps between kept copies of the checkpoint under snapshots/ (0: none)."""
     val_every: int = 1000
     """Steps between validation passes when --val-data is given."""
     val_batches: int = 10

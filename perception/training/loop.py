@@ -5,7 +5,10 @@ resume, optional validation and wall-clock limit, progress bar.
 
 `run_training` writes into `run.out`: model.pt / config.json / train.json (the shipped checkpoint,
 rewritten every `train.checkpoint_every` steps and at the end), loss_log.jsonl, loss_curve.png
-and resume/state.pt (optimizer, RNG and progress; not meant to be committed). Every file is
+and resume/state.pt (optimizer, RNG and progress; not meant to be committed); with
+`train.snapshot_every` also a copy of the checkpoint every that many steps under
+snapshots/step-NNNNNN/ (the learning curve's points). train.json's "lineage" lists every stage
+that led to the weights (`perception.training.lineage`). Every file is
 replaced atomically, so a kill -9 loses at most one checkpoint interval and `resume=True`
 continues from the last checkpoint. With `max_seconds` the run also ends, checkpointed, once that
 much wall time has passed (train.json: "stop_reason": "time limit", "finished": false).
@@ -37,9 +40,10 @@ from perception.training.batches import Batch, LossFn, batch_to
 from perception.training.checkpoint import (TRAIN_FILE, CheckpointError, load_config,
                                             load_resume_state, load_state_dict, save_checkpoint, save_resume_state)
 from perception.training.config import RunConfig, TrainConfig
+from perception.training.lineage import checkpoint_lineage, samples_seen_total, stage_summary
 from perception.training.log import RunningMeans, append_log, plot_loss_curve, truncate_log
 
-LOG_FILE, CURVE_FILE = "loss_log.jsonl", "loss_curve.png"
+LOG_FILE, CURVE_FILE, SNAPSHOTS = "loss_log.jsonl", "loss_curve.png", "snapshots"
 
 
 @dataclass
@@ -141,6 +145,7 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
     epoch, position = 0, 0
     running, recent = RunningMeans(), deque(maxlen=max(50, t.log_every))
     last_val: dict | None = None
+    earlier: list[dict] = []  # the stages before this one (the warm start's lineage)
     if run.resume:
         _check_resume_config(run)
         state = load_resume_state(out)
@@ -161,11 +166,13 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
         commands = previous.get("commands", []) + commands
         if previous.get("init"):
             parts.info["init"] = previous["init"]
+        earlier = list(previous.get("lineage", [])[:-1])
     else:
         if (out / LOG_FILE).exists():
             (out / LOG_FILE).unlink()
         if run.init is not None:
             parts.info["init"] = warm_start(model, run.init)
+            earlier = checkpoint_lineage(run.init)
     batches = islice(iter(parts.batches(epoch)), position, None)  # resumed: past the batches already trained on
     info = {"command": run.command, "commands": commands, **parts.info, "seed": run.seed,
             "device": str(run.device), "threads": torch.get_num_threads(), "torch": torch.__version__,
@@ -179,10 +186,17 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
         record = {**info, "steps": step, "samples_seen": seen, "epochs": seen / per_epoch, "wall_time_s": elapsed,
                   "step_time_s": elapsed / max(step, 1), "final_losses": final, "final_val": last_val,
                   "finished": finished, "stop_reason": "steps" if finished else stop_reason}
-        save_checkpoint(out, model, run.config, record)
-        generator = (parts.info.get("data") or {}).get("generator")
-        if generator and "spp" in generator:  # rendered training data: record what the network saw
-            write_render_settings(out, generator_render_settings(generator), "from the training data's generator")
+        record["lineage"] = earlier + [stage_summary(record, t.batch_size)]
+        record["samples_seen_total"] = samples_seen_total(record["lineage"])
+        directories = [out]
+        if t.snapshot_every and step % t.snapshot_every == 0:
+            directories.append(out / SNAPSHOTS / f"step-{step:06d}")
+        for directory in directories:
+            save_checkpoint(directory, model, run.config, record)
+            generator = (parts.info.get("data") or {}).get("generator")
+            if generator and "spp" in generator:  # rendered training data: record what the network saw
+                write_render_settings(directory, generator_render_settings(generator),
+                                      "from the training data's generator")
         state = {"model": model.state_dict(), "optimizer": optimizer.state_dict(),
                  "torch_rng": torch.get_rng_state(), "step": step, "samples_seen": seen, "elapsed_s": elapsed,
                  "epoch": epoch, "position": position, "running_sums": dict(running.sums),
@@ -239,7 +253,8 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
             if out_of_time and step < run.steps:
                 stop_reason = "time limit"
                 break
-            if step % t.checkpoint_every == 0 and step < run.steps:
+            snapshot = bool(t.snapshot_every) and step % t.snapshot_every == 0
+            if (step % t.checkpoint_every == 0 or snapshot) and step < run.steps:
                 checkpoint(False)
     except KeyboardInterrupt:
         checkpoint(False)
