@@ -13,6 +13,7 @@ from typing import Any, Mapping, Protocol, runtime_checkable
 import numpy as np
 
 from assets.categories import CATEGORIES
+from common.errors import CheckpointError  # re-exported: every checkpoint loader raises it
 
 
 @dataclass(frozen=True)
@@ -131,10 +132,6 @@ class PoseEstimate:
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = self.R, self.t
         return T
-
-
-class CheckpointError(RuntimeError):
-    """A checkpoint directory is missing, incomplete, corrupt, or does not match its config."""
 
 
 @runtime_checkable

@@ -1,2 +1,4 @@
-"""Transparent-object instance segmentation from RGB: shards of the env's stereo renders, a
-plain-torch encoder-decoder, instances from its per-pixel maps, left-right association."""
+"""Training the transparent-object instance segmenter: shards of the env's stereo renders, per-pixel
+targets, the loss, the training command and the COCO scoring. Its inference (network, instances,
+left-right association, checkpoint reading) is `envs.segmenter`, which the env runs for
+`masks="learned"`."""

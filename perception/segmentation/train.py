@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import torch
 
+from envs.segmenter.model import SegmenterNet
 from perception.segmentation.config import SegmenterConfig, get_segmenter_config
 from perception.segmentation.data import segmentation_stream
 from perception.segmentation.loss import segmenter_loss
-from perception.segmentation.model import SegmenterNet
 from perception.segmentation.shards import read_segmentation_manifest
 from perception.training.batches import LossFn
 from perception.training.cli import TrainCommand

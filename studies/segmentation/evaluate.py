@@ -9,9 +9,9 @@ from typing import Iterable
 
 import numpy as np
 
-from perception.segmentation.instances import upsample_mask
+from envs.segmenter.instances import upsample_mask
+from envs.segmenter.segmenter import Segmenter, StereoSegmentation
 from perception.segmentation.scoring import ScoredView, association_outcomes, coco_mask_ap, glass_iou
-from perception.segmentation.segmenter import Segmenter, StereoSegmentation
 from studies.segmentation.views import StereoScene, ViewTruth, min_pixels_for, view_truth
 
 

@@ -21,8 +21,8 @@ from pathlib import Path
 import torch
 
 from assets import CATEGORIES
-from perception.segmentation.segmenter import DEFAULT_CHECKPOINT, Segmenter
-from perception.training.checkpoint import CheckpointError
+from common.errors import CheckpointError
+from envs.segmenter.segmenter import DEFAULT_CHECKPOINT, Segmenter
 from studies.segmentation.evaluate import evaluate
 from studies.segmentation.report import ap_line, write_json
 from studies.segmentation.views import cached_scenes

@@ -22,11 +22,11 @@ import numpy as np
 import torch
 
 from assets import CATEGORIES
-from perception.segmentation.association import associate
-from perception.segmentation.config import InstanceConfig
-from perception.segmentation.instances import ViewInstances, extract_instances
+from envs.segmenter.association import associate
+from envs.segmenter.config import InstanceConfig
+from envs.segmenter.instances import ViewInstances, extract_instances
+from envs.segmenter.segmenter import DEFAULT_CHECKPOINT, Segmenter
 from perception.segmentation.scoring import association_outcomes, coco_mask_ap
-from perception.segmentation.segmenter import DEFAULT_CHECKPOINT, Segmenter
 from perception.segmentation.shards import read_segmentation_manifest
 from studies.segmentation.evaluate import scored
 from studies.segmentation.report import ap_line, write_json

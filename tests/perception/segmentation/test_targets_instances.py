@@ -1,8 +1,8 @@
 """Per-pixel targets and the instances extracted from per-pixel maps."""
 import numpy as np
 
-from perception.segmentation.config import InstanceConfig
-from perception.segmentation.instances import extract_instances, instance_labels
+from envs.segmenter.config import InstanceConfig
+from envs.segmenter.instances import extract_instances, instance_labels
 from perception.segmentation.targets import boundary_map, class_map
 
 

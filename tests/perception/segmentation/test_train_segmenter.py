@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 import torch
 
-from perception.segmentation.config import SegmenterModelConfig
-from perception.segmentation.model import SegmenterNet
-from perception.segmentation.segmenter import Segmenter, paint
+from envs.segmenter.config import SegmenterModelConfig
+from envs.segmenter.model import SegmenterNet
+from envs.segmenter.segmenter import Segmenter, paint
 from perception.segmentation.train import main as train_main
 from perception.training.checkpoint import CheckpointError
 from tests.perception.segmentation.synthetic import write_synthetic_shards

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from assets import CATEGORIES
-from perception.segmentation.config import InstanceConfig
-from perception.segmentation.segmenter import Segmenter
+from envs.segmenter.config import InstanceConfig
+from envs.segmenter.segmenter import Segmenter
 from perception.segmentation.train import main as train_main
 from studies.segmentation.evaluate import ceiling_view, evaluate
 from studies.segmentation.report import finite

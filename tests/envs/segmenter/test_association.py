@@ -1,9 +1,9 @@
 """Left-right association by shifted-mask IoU within the disparity range."""
 import numpy as np
 
-from perception.segmentation.association import associate, disparity_range, shifted_iou
-from perception.segmentation.config import InstanceConfig
-from perception.segmentation.instances import ViewInstances
+from envs.segmenter.association import associate, disparity_range, shifted_iou
+from envs.segmenter.config import InstanceConfig
+from envs.segmenter.instances import ViewInstances
 
 
 def view(boxes: list[tuple[int, int, int, int]], categories: list[int], shape=(60, 160)) -> ViewInstances:

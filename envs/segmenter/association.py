@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from perception.segmentation.config import InstanceConfig
-from perception.segmentation.instances import ViewInstances
+from envs.segmenter.config import InstanceConfig
+from envs.segmenter.instances import ViewInstances
 
 
 def disparity_range(fx: float, baseline: float, config: InstanceConfig) -> tuple[int, int]:

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
-from perception.segmentation.config import InstanceConfig
+from envs.segmenter.config import InstanceConfig
 
 
 @dataclass

@@ -11,7 +11,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from perception.segmentation.config import SegmenterModelConfig
+from envs.segmenter.config import SegmenterModelConfig
 
 
 def conv_bn(cin: int, cout: int, stride: int = 1) -> nn.Sequential:

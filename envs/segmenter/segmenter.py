@@ -15,15 +15,13 @@ import cv2
 import numpy as np
 import torch
 
-from perception.segmentation.association import associate
-from perception.segmentation.config import InstanceConfig, SegmenterConfig
-from perception.segmentation.instances import ViewInstances, extract_instances
-from perception.segmentation.model import SegmenterNet
-from perception.stereopose.preprocess import normalize_rgb
-from perception.training.checkpoint import load_checkpoint
+from envs.segmenter.association import associate
+from envs.segmenter.checkpoint import load_segmenter_net
+from envs.segmenter.config import InstanceConfig, SegmenterInput
+from envs.segmenter.instances import ViewInstances, extract_instances
+from envs.segmenter.model import SegmenterNet
 
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parents[2] / "assets" / "checkpoints" / "segmenter"
-MAKE_COMMAND = "python -m perception.segmentation.train (docs/training.md)"
 
 
 @dataclass
@@ -53,9 +51,9 @@ def paint(masks: list[np.ndarray], shape: tuple[int, int]) -> np.ndarray:
 
 
 class Segmenter:
-    """A SegmenterNet with its config and the instance / association settings."""
+    """A SegmenterNet with its inference settings and the instance / association settings."""
 
-    def __init__(self, net: SegmenterNet, config: SegmenterConfig, instances: InstanceConfig | None = None,
+    def __init__(self, net: SegmenterNet, config: SegmenterInput, instances: InstanceConfig | None = None,
                  device: str | torch.device = "cpu"):
         self.net, self.config = net.to(device).eval(), config
         self.instances = instances or InstanceConfig()
@@ -64,18 +62,21 @@ class Segmenter:
     @classmethod
     def load(cls, directory: str | Path = DEFAULT_CHECKPOINT, instances: InstanceConfig | None = None,
              device: str | torch.device = "cpu") -> "Segmenter":
-        """The checkpoint of `directory`; CheckpointError naming how to make it when it is missing."""
-        net, config = load_checkpoint(directory, SegmenterConfig, lambda c: SegmenterNet(c.model), MAKE_COMMAND, device)
+        """The checkpoint of `directory`; CheckpointError naming how to make it when it is missing,
+        corrupt or does not fit its config.json."""
+        net, config = load_segmenter_net(directory)
         return cls(net, config, instances, device)
 
     def network_input(self, rgb: np.ndarray) -> np.ndarray:
         """(H, W, 3) uint8 -> (3, h, w) float32 at the network resolution (area resize), normalised."""
-        m, d = self.config.model, self.config.data
+        m = self.config.model
         if rgb.ndim != 3 or rgb.shape[2] != 3:
             raise ValueError(f"expected an (H, W, 3) RGB image, got shape {rgb.shape}")
         small = rgb if rgb.shape[:2] == (m.input_height, m.input_width) else \
             cv2.resize(rgb, (m.input_width, m.input_height), interpolation=cv2.INTER_AREA)
-        return normalize_rgb(small.astype(np.float32) / 255.0, d.rgb_mean, d.rgb_std)
+        scaled = (small.astype(np.float32) / 255.0 - np.asarray(self.config.rgb_mean, np.float32)) \
+            / np.asarray(self.config.rgb_std, np.float32)
+        return np.ascontiguousarray(scaled.transpose(2, 0, 1))
 
     @torch.no_grad()
     def maps(self, rgbs: list[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
