@@ -12,11 +12,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import partial
 
+from assets import CATEGORIES
 from perception.stereopose.parts_config import PriorHeadConfig, PriorLossConfig, PSPBackboneConfig
 from perception.training.config import ImageDataConfig, RunConfig, TrainConfig, apply_overrides, preset
 
 __all__ = ["ModelConfig", "LossConfig", "DataConfig", "StereoPoseTrainConfig", "StereoPoseConfig", "PRESETS",
-           "get_config", "apply_overrides", "validate_config"]
+           "get_config", "apply_overrides", "validate_config", "check_categories"]
 
 
 @dataclass
@@ -82,6 +83,9 @@ class DataConfig(ImageDataConfig):
     """Saturation factor range, as brightness."""
     min_mask_pixels: int = 16
     """Samples whose left or right mask has fewer pixels are skipped (and counted)."""
+    categories: tuple[str, ...] = ()
+    """Train (and validate) on the samples of these categories only (names of `assets.CATEGORIES`,
+    e.g. `data.categories=["mug"]`); empty: every sample of the shards."""
 
 
 @dataclass
@@ -160,3 +164,11 @@ def validate_config(config: StereoPoseConfig) -> None:
         raise ValueError(f"model.yaw_bins must be >= 4, got {m.yaw_bins}")
     if config.loss.epipolar_temperature <= 0:
         raise ValueError("loss.epipolar_temperature must be > 0")
+    check_categories(config.data.categories)
+
+
+def check_categories(categories: tuple[str, ...]) -> None:
+    """ValueError unless `categories` (data.categories) are distinct names of `assets.CATEGORIES`."""
+    unknown = [c for c in categories if c not in CATEGORIES]
+    if unknown or len(set(categories)) != len(categories):
+        raise ValueError(f"data.categories must be distinct names of {', '.join(CATEGORIES)}, got {list(categories)}")

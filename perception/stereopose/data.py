@@ -8,9 +8,13 @@ Determinism: the shard order of epoch e comes from Generator(seed, e); the sampl
 group of shards from Generator(seed, e, first shard); each sample's pixel draw and jitter from
 Generator(seed, e, shard, index). So a fixed seed yields the same samples whatever the worker
 count (only their interleaving across workers differs). No global RNG is touched.
+
+With `data.categories` the dataset is the samples of those categories alone (`select_categories`:
+only each shard's 'category' array is read to find them); its `manifest` then counts only them.
 """
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from pathlib import Path
 
@@ -18,10 +22,10 @@ import numpy as np
 from torch.utils.data import IterableDataset
 
 from assets import CATEGORIES
-from perception.stereopose.config import StereoPoseConfig
+from perception.stereopose.config import StereoPoseConfig, check_categories
 from perception.stereopose.preprocess import (colour_jitter, nearest_source_index, normalize_rgb,
                                               pixels_to_uv, resize_rgb_area, sample_mask_pixels)
-from perception.stereopose.shards import NOCS_DIVISOR, load_shard, read_manifest
+from perception.stereopose.shards import NOCS_DIVISOR, Manifest, ShardInfo, load_shard, read_manifest
 from perception.stereopose.yaw import CANONICAL_CATEGORY, canonicalise_sample
 from perception.training.batches import collate, epochs, make_loader  # noqa: F401  (collate, make_loader: the loader of these samples)
 
@@ -76,19 +80,68 @@ def resized_mask_pixels(arrays: dict[str, np.ndarray], i: int, crop_size: int) -
     return min(int(arrays[f"{v}_mask"][i][np.ix_(idx, idx)].sum()) for v in VIEWS)
 
 
+@dataclasses.dataclass(frozen=True)
+class KeptSamples:
+    """The samples of one shard file that a dataset uses."""
+
+    stored: int
+    """Samples in the file (what its manifest entry says)."""
+    indices: tuple[int, ...]
+    """Their indices in the file, ascending."""
+
+
+def shard_categories(shard: ShardInfo) -> np.ndarray:
+    """The (n,) category ids of a shard, read without decoding its images."""
+    with np.load(shard.path) as data:
+        if "category" not in data.files:
+            raise ValueError(f"{shard.path}: missing arrays ['category']")
+        ids = np.asarray(data["category"])
+    if ids.shape != (shard.samples,):
+        raise ValueError(f"{shard.path}: category must be ({shard.samples},), got {ids.shape}")
+    return ids
+
+
+def select_categories(manifest: Manifest, categories: tuple[str, ...]) -> tuple[Manifest, tuple[KeptSamples, ...]]:
+    """(`manifest` restricted to the samples of `categories`, each of its shards' kept samples).
+
+    Empty `categories`: the manifest as it is, every sample kept. Otherwise shards without such a
+    sample are dropped, each shard entry's `samples` counts its kept ones, and the raw manifest
+    (train.json's data spec) records the filter: its `categories` are the kept ones, with
+    `stored_categories` and `stored_samples` of the directory. ValueError when nothing is left.
+    """
+    if not categories:
+        return manifest, tuple(KeptSamples(s.samples, tuple(range(s.samples))) for s in manifest.shards)
+    check_categories(categories)
+    wanted = [CATEGORIES.index(c) for c in categories]
+    shards, kept = [], []
+    for shard in manifest.shards:
+        indices = tuple(int(i) for i in np.flatnonzero(np.isin(shard_categories(shard), wanted)))
+        if indices:
+            shards.append(dataclasses.replace(shard, samples=len(indices)))
+            kept.append(KeptSamples(shard.samples, indices))
+    if not shards:
+        raise ValueError(f"{manifest.root}: no samples of data.categories {list(categories)} "
+                         f"(its manifest lists {', '.join(manifest.categories)})")
+    raw = {**manifest.raw, "categories": list(categories), "stored_categories": list(manifest.categories),
+           "stored_samples": manifest.samples}
+    return dataclasses.replace(manifest, categories=tuple(categories), shards=tuple(shards), raw=raw), tuple(kept)
+
+
 class ShardDataset(IterableDataset):
     """Streams samples of a shard directory (see the module docstring for determinism).
 
     Workers split the shards of each epoch (or, with fewer shards than workers, the samples);
     `config.data.shards_in_memory` shards are decoded and mixed at a time. Samples whose mask
     has fewer than `config.data.min_mask_pixels` pixels in either view are skipped with a warning.
-    `repeat=True` loops over epochs forever; `max_samples` caps one pass (per worker).
+    `repeat=True` loops over epochs forever; `max_samples` caps one pass (per worker). `manifest`
+    is the directory's restricted to `config.data.categories` (`select_categories`), so
+    `manifest.samples` is what one epoch offers (before the mask filter).
     """
 
     def __init__(self, root: str | Path, config: StereoPoseConfig, seed: int = 0, shuffle: bool = True,
                  augment: bool = False, repeat: bool = False, start_epoch: int = 0, max_samples: int | None = None):
         super().__init__()
-        self.manifest = read_manifest(root)
+        self.manifest, self.kept = select_categories(read_manifest(root), tuple(config.data.categories))
         self.config, self.seed, self.shuffle, self.augment = config, int(seed), shuffle, augment
         self.repeat, self.start_epoch, self.max_samples = repeat, int(start_epoch), max_samples
 
@@ -105,9 +158,9 @@ class ShardDataset(IterableDataset):
         group_size = max(1, self.config.data.shards_in_memory)
         for start in range(0, len(mine), group_size):
             group = [int(g) for g in mine[start:start + group_size]]
-            decoded = {g: load_shard(shards[g].path, self.manifest.crop_size, shards[g].samples) for g in group}
-            items = [(g, i) for g in group for i in range(shards[g].samples)
-                     if not split_samples or i % workers == worker]
+            decoded = {g: load_shard(shards[g].path, self.manifest.crop_size, self.kept[g].stored) for g in group}
+            items = [(g, i) for g in group for k, i in enumerate(self.kept[g].indices)
+                     if not split_samples or k % workers == worker]
             if self.shuffle:
                 perm = np.random.default_rng([self.seed, epoch, group[0], 1]).permutation(len(items))
                 items = [items[k] for k in perm]
