@@ -5,7 +5,8 @@
     table = score_table(rows)        # {category: {"3D25", "3D50", "10deg5cm", "10deg10cm", ...}, "mean": {...}}
 
 The scenes are `studies.scene_cache`'s validation scenes (seed stream VALIDATION_SEED, cached,
-rendered as the checkpoint was trained, its render_settings.json), the objects those the pose
+rendered as the checkpoint was trained, its render_settings.json, with the ground-truth maps so
+the diagnoses read the same renders), the objects those the pose
 evaluation counts (>= `min_pixels` first-hit pixels in both views). The estimator runs through
 its public `estimate` and its poses are ranked by their own `score`, as the benchmark ranks them,
 so a StereoPose and a KeyPose checkpoint are measured alike on the same objects.
@@ -57,7 +58,7 @@ def validation_rows(estimator_name: str, checkpoint: str | Path, categories: tup
             return [object_row(estimates.get(o["slot"]), o, c)
                     for o in evaluated_objects(obs_dict, only_category(info, c), min_pixels)]
         source = SceneSource("train", scene_categories(kind, category), VALIDATION_SEED if seed is None else seed,
-                             spp=spp, render=render)
+                             spp=spp, ground_truth_maps=True, render=render)
         part, settings[category] = scene_records(source, objects, max_scenes, records_of)
         rows += part
     return rows, settings
