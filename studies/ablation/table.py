@@ -3,7 +3,10 @@
 Every variant is scored on the same objects (one benchmark run), so one bootstrap draw of the
 objects (with replacement, `n_boot` times) is applied to all rows at once: a row's interval is
 the 2.5-97.5 % percentile span of its AP over the draws, and its difference against the full
-model is taken draw by draw (paired). Protocol `all` (every ground truth counts).
+model is taken draw by draw (paired). Protocol `all` (every ground truth counts). The records
+may come from one run per variant: the pairing needs the same ground-truth objects (scene, slot)
+in every variant's records, which the same scenes and seeds give, and is refused otherwise. A
+table of some rows only is written marked partial, naming the missing ones.
 """
 from __future__ import annotations
 
@@ -64,6 +67,11 @@ def ablation_table(table: ErrorTable, variants: list[Variant], n_boot: int = 100
     trials = sorted({table.trial[i] for i in np.flatnonzero(table.has_gt)}, key=str)
     if not trials:
         raise ValueError("no ground-truth objects in the ablation records")
+    for v in variants:
+        own = {table.trial[i] for i in np.flatnonzero(table.has_gt & (table.estimator == f"ablation_{v.name}"))}
+        if own != set(trials):
+            raise ValueError(f"{v.name} was evaluated on {len(own)} of the {len(trials)} ground-truth objects of the "
+                             "ablation records (other scenes or seeds): the rows cannot be paired")
     rng = np.random.default_rng(seed)
     draws = rng.integers(0, len(trials), size=(n_boot, len(trials)))
     identity = np.arange(len(trials))[None]
@@ -100,7 +108,9 @@ def spread(result: dict, variants: list[Variant]) -> dict:
 def markdown(result: dict, variants: list[Variant], budget: dict) -> str:
     """The table beside the paper's: AP [95 % interval], and the paired difference to row 8."""
     mark = lambda on: "✓" if on else "–"  # noqa: E731
-    lines = ["# Ablation (the paper's Table III): StereoPose variants on the same test mugs", "",
+    missing = result.get("missing", [])
+    partial = [f"**Partial**: {len(missing)} variant(s) not evaluated yet: {', '.join(missing)}.", ""] if missing else []
+    lines = ["# Ablation (the paper's Table III): StereoPose variants on the same test mugs", "", *partial,
              f"{result['objects']} test mugs, {result['n_boot']} paired bootstrap draws of the objects. Budget per "
              f"variant: {budget['steps']} steps x {budget['batch_size']} from scratch on `{budget['data']}`, "
              f"preset `{budget['config']}`, {budget['threads']} thread(s). A = back-view NOCS, B = parallax "
@@ -148,14 +158,12 @@ def plot(result: dict, variants: list[Variant], path: Path) -> Path:
     return path
 
 
-def write_table(result: dict, variants: list[Variant], budget: dict, out: Path) -> list[Path]:
-    """ablation.json, ablation.md, ablation.png, and each variant's metrics.json under out/<variant>/."""
-    result = {**result, "spread": spread(result, variants), "budget": budget, "paper": PAPER}
-    written = [atomic_write_text(out / "ablation.json", json.dumps(result, indent=1) + "\n"),
-               atomic_write_text(out / "ablation.md", markdown(result, variants, budget)),
-               plot(result, variants, out / "ablation.png")]
-    for v in variants:
-        (out / v.name).mkdir(parents=True, exist_ok=True)
-        written.append(atomic_write_text(out / v.name / "metrics.json",
-                                         json.dumps({"objects": result["objects"], **result["rows"][v.name]}, indent=1) + "\n"))
-    return written
+def write_table(result: dict, variants: list[Variant], budget: dict, out: Path,
+                missing: tuple[str, ...] = ()) -> list[Path]:
+    """ablation.json, ablation.md and ablation.png of the rows of `variants`; `missing`: the
+    variants of the plan not evaluated yet (the table is then marked partial)."""
+    result = {**result, "spread": spread(result, variants), "budget": budget, "paper": PAPER,
+              "partial": bool(missing), "missing": list(missing)}
+    return [atomic_write_text(out / "ablation.json", json.dumps(result, indent=1) + "\n"),
+            atomic_write_text(out / "ablation.md", markdown(result, variants, budget)),
+            plot(result, variants, out / "ablation.png")]

@@ -1,9 +1,10 @@
-"""Train the ablation's variants: what is missing, two runs at a time, each resumable.
+"""Train the ablation's variants, two runs at a time, each resumable, each handed on when done.
 
 A variant's run lives under the cache dir (`run_dir`: checkpoint, resume state) while it trains;
 when it has finished, its train.json, config.json, loss log and curve are copied to
-`OUT/<variant>/` (committed; the weights are not). A variant with `OUT/<variant>/train.json`
-marked finished is never trained again; one with a partial run in the cache resumes it.
+`OUT/<variant>/` (committed; the weights are not) and `train_each` hands the run to its caller
+(the evaluation) while the other runs go on. A finished run in the cache is not trained again;
+a partial one resumes. Every run trains on the budget's `categories` (`data.categories`).
 """
 from __future__ import annotations
 
@@ -12,12 +13,14 @@ import json
 import shutil
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from common.atomic import atomic_write_text
 from assets.cache import cache_dir
+from perception.stereopose.config import check_categories
 from studies.ablation.variants import Variant
 
 KEPT_FILES = ("train.json", "config.json", "loss_log.jsonl", "loss_curve.png", "render_settings.json")
@@ -26,7 +29,7 @@ KEPT_FILES = ("train.json", "config.json", "loss_log.jsonl", "loss_curve.png", "
 
 @dataclass(frozen=True)
 class Budget:
-    """The same for every variant: data, steps x batch, schedule (the preset's), threads."""
+    """The same for every variant: data, steps x batch, schedule (the preset's), threads, categories."""
 
     data: str
     val_data: str | None = None
@@ -34,13 +37,16 @@ class Budget:
     steps: int = 1500
     batch_size: int = 16
     threads: int = 1
+    categories: tuple[str, ...] = ("mug",)
+    """The training samples' categories (`data.categories`; empty: every sample of the shards)."""
     overrides: tuple[str, ...] = field(default_factory=tuple)
-    """Extra `section.field=value` overrides applied to every variant alike."""
+    """Extra `section.field=value` overrides applied to every variant alike (after `categories`)."""
 
     def __post_init__(self) -> None:
         if self.steps < 1 or self.batch_size < 1 or self.threads < 1:
             raise ValueError(f"steps, batch size and threads must be >= 1, got {self.steps}, {self.batch_size}, "
                              f"{self.threads}")
+        check_categories(tuple(self.categories))
 
     def key(self) -> str:
         """A short hash naming this budget's runs under the cache dir."""
@@ -58,6 +64,8 @@ def command(budget: Budget, variant: Variant, out: Path, resume: bool) -> list[s
            "--seed", str(variant.seed), "--threads", str(budget.threads), "--no-progress", *variant.flags]
     if budget.val_data:
         cmd += ["--val-data", budget.val_data]
+    if budget.categories:
+        cmd += ["--set", f"data.categories={json.dumps(list(budget.categories))}"]
     for item in budget.overrides:
         cmd += ["--set", item]
     return cmd + (["--resume"] if resume else [])
@@ -91,16 +99,25 @@ def train_variant(budget: Budget, variant: Variant, out: Path, log: Path) -> Pat
     return run
 
 
-def train_missing(budget: Budget, variants: list[Variant], out: Path, parallel: int = 2) -> dict[str, Path]:
-    """{variant name: run dir} after training every variant not finished yet, `parallel` at a time."""
-    todo = [v for v in variants if not (is_finished(out / v.name) and is_finished(run_dir(budget, v)))]
-    done = {v.name: run_dir(budget, v) for v in variants if v not in todo}
-    if todo:
-        print(f"ablation: training {len(todo)} of {len(variants)} variants ({', '.join(v.name for v in todo)}), "
-              f"{parallel} at a time, {budget.steps} steps x {budget.batch_size}", flush=True)
+def train_each(budget: Budget, variants: list[Variant], out: Path, parallel: int,
+               then: Callable[[Variant, Path], None]) -> list[str]:
+    """Train (or resume) every variant, `parallel` at a time; as each finishes, call
+    then(variant, run dir) in this thread (one call at a time) while the others go on training.
+    Returns one line per variant whose training or `then` failed; the others are done."""
+    failures: list[str] = []
+    if not variants:
+        return failures
+    print(f"ablation: training {len(variants)} variants ({', '.join(v.name for v in variants)}), {parallel} at a "
+          f"time, {budget.steps} steps x {budget.batch_size}", flush=True)
     with ThreadPoolExecutor(max_workers=max(1, parallel)) as pool:
-        futures = {v.name: pool.submit(train_variant, budget, v, out, out / "logs" / f"{v.name}.log") for v in todo}
-        for name, future in futures.items():
-            done[name] = future.result()
-            print(f"ablation: {name} trained", flush=True)
-    return done
+        futures = {pool.submit(train_variant, budget, v, out, out / "logs" / f"{v.name}.log"): v for v in variants}
+        for future in as_completed(futures):
+            variant = futures[future]
+            try:
+                run = future.result()
+                print(f"ablation: {variant.name} trained", flush=True)
+                then(variant, run)
+            except Exception as err:  # noqa: BLE001  (reported; the other variants go on)
+                failures.append(f"{variant.name}: {type(err).__name__}: {err}")
+                print(f"ablation: {failures[-1]}", flush=True)
+    return failures

@@ -1,13 +1,16 @@
-"""The ablation study: its rows, its resumable training of what is missing, its paired table."""
+"""The ablation study: its rows, its resumable training and per-variant evaluation, its paired (partial) table."""
+import gzip
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from eval.pose_errors import evaluate
-from eval.records import make_record
-from studies.ablation import training, variants
+from eval.records import make_record, read_records
+from studies.ablation import __main__ as ablation, training, variants
+from studies.ablation.evaluation import EVAL_FILE, RECORDS_FILE, evaluate_variant, evaluation_key, is_evaluated
 from studies.ablation.table import COLUMNS, ablation_table, write_table
 from studies.ablation.variants import ROWS, Variant, plan
 from tests.perception.stereopose.conftest import TINY
@@ -74,28 +77,117 @@ def test_the_table_is_paired_and_its_intervals_cover_the_estimate(tmp_path):
     assert result["rows"]["row1_seed0"]["3D25"]["diff"] == 0  # the boxes are the same
     written = write_table(result, rows, {"steps": 3, "batch_size": 4, "data": "d", "config": "cpu", "threads": 1},
                           tmp_path)
-    assert {p.name for p in written} >= {"ablation.json", "ablation.md", "ablation.png", "metrics.json"}
+    assert {p.name for p in written} == {"ablation.json", "ablation.md", "ablation.png"}
     assert "| row1_seed0 | – | – | – |" in (tmp_path / "ablation.md").read_text()
-    assert json.loads((tmp_path / "row8_seed0" / "metrics.json").read_text())["objects"] == 40
+    assert json.loads((tmp_path / "ablation.json").read_text())["partial"] is False
 
 
-@pytest.mark.slow
-def test_only_missing_variants_are_trained_and_the_records_are_kept(tmp_path, monkeypatch):
-    shard_dir = write_shard_dir(tmp_path / "shards", n_samples=8, per_shard=4, crop_size=32)
+def test_rows_evaluated_on_other_objects_are_not_paired():
+    records = _records({"row1_seed0": [1.0, 2.0, 3.0, 4.0], "row8_seed0": [1.0, 2.0, 3.0]})
+    with pytest.raises(ValueError, match="row8_seed0 was evaluated on 3 of the 4 ground-truth objects"):
+        ablation_table(evaluate(records), [Variant(1, 0), Variant(8, 0)], n_boot=20)
+
+
+def test_each_run_trains_on_the_budget_categories():
+    cmd = training.command(training.Budget(data="d"), Variant(1, 0), Path("o"), resume=False)
+    assert cmd[cmd.index('data.categories=["mug"]') - 1] == "--set"
+    assert not any("data.categories" in a for a in training.command(training.Budget(data="d", categories=()),
+                                                                     Variant(1, 0), Path("o"), resume=False))
+    with pytest.raises(ValueError, match="data.categories must be distinct names"):
+        training.Budget(data="d", categories=("jug",))
+
+
+def _keep(out: Path, name: str, records: list[dict], key: dict) -> None:
+    """What a finished, evaluated variant leaves under OUT/<variant>/ (no weights anywhere)."""
+    kept = out / name
+    kept.mkdir(parents=True)
+    (kept / "train.json").write_text(json.dumps({"finished": True, "steps": 1500}))
+    with gzip.open(kept / RECORDS_FILE, "wt") as f:
+        f.writelines(json.dumps(r) + "\n" for r in records if r["estimator"] == f"ablation_{name}")
+    (kept / EVAL_FILE).write_text(json.dumps({"key": key}))
+
+
+def test_committed_variants_are_not_trained_again_and_the_table_is_partial(tmp_path, monkeypatch, capsys):
+    """Rows 1 and 8 kept with their records and no weights: nothing is trained or evaluated; with the
+    other six rows planned the table is of rows 1 and 8, marked partial, naming the rest."""
+    shard_dir = write_shard_dir(tmp_path / "shards", n_samples=4, per_shard=4, crop_size=32)
+    monkeypatch.setenv("TGRASP_CACHE_DIR", str(tmp_path / "cache"))
+    key = evaluation_key(training.Budget(data=str(shard_dir)).key(), 40, 0)
+    rng = np.random.default_rng(1)
+    full = rng.uniform(0, 20, 40)
+    records = _records({"row1_seed0": list(full + 5), "row8_seed0": list(full)})
+    out = tmp_path / "out"
+    for name in ("row1_seed0", "row8_seed0"):
+        _keep(out, name, records, key)
+    monkeypatch.setattr(training.subprocess, "run", lambda *a, **k: pytest.fail("a kept variant was trained"))
+    monkeypatch.setattr(ablation, "evaluate_variant", lambda *a, **k: pytest.fail("a kept variant was evaluated"))
+    common = ["--data", str(shard_dir), "--out", str(out), "--objects", "40", "--n-boot", "50"]
+    assert ablation.main([*common, "--rows", "1", "8", "--no-spread"]) == 0
+    table = json.loads((out / "ablation.json").read_text())
+    assert table["partial"] is False and set(table["rows"]) == {"row1_seed0", "row8_seed0"}
+    assert table["rows"]["row1_seed0"]["10deg5cm"]["diff"] < 0
+
+    assert ablation.main([*common, "--table-only"]) == 0  # rows 1-8 and the spread seed planned
+    table = json.loads((out / "ablation.json").read_text())
+    assert table["partial"] is True and set(table["rows"]) == {"row1_seed0", "row8_seed0"}
+    assert table["missing"] == [f"row{r}_seed0" for r in range(2, 8)] + ["row1_seed1", "row8_seed1"]
+    assert "**Partial**: 8 variant(s) not evaluated yet: row2_seed0" in (out / "ablation.md").read_text()
+    # another eval seed (or objects, or budget): the kept evaluations do not count for it
+    assert not is_evaluated(out / "row1_seed0", evaluation_key(key["budget"], 40, 1))
+    assert not is_evaluated(out / "row1_seed0", evaluation_key(key["budget"], 50, 0))
+    capsys.readouterr()
+    assert ablation.main([*common, "--eval-seed", "1", "--table-only"]) == 0
+    assert "no variant is done yet" in capsys.readouterr().out
+
+
+def test_data_without_the_training_category_is_refused(tmp_path, capsys):
+    shard_dir = write_shard_dir(tmp_path / "shards", n_samples=4, per_shard=4, crop_size=32)
+    manifest = json.loads((shard_dir / "manifest.json").read_text())
+    (shard_dir / "manifest.json").write_text(json.dumps(dict(manifest, categories=["bottle", "cup"])))
+    assert ablation.main(["--data", str(shard_dir), "--out", str(tmp_path / "out")]) == 2
+    assert "holds bottle, cup, not mug" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # two tiny trainings, then each variant's evaluation on two small rendered scenes
+def test_each_variant_is_evaluated_when_trained_and_kept_without_its_weights(tmp_path, monkeypatch):
+    shard_dir = write_shard_dir(tmp_path / "shards", n_samples=16, per_shard=4, crop_size=32)
     monkeypatch.setenv("TGRASP_CACHE_DIR", str(tmp_path / "cache"))
     budget = training.Budget(data=str(shard_dir), steps=2, batch_size=4, overrides=tuple(TINY))
+    key = evaluation_key(budget.key(), 3, 0)
     out = tmp_path / "out"
     calls = []
     real = training.subprocess.run
-    monkeypatch.setattr(training.subprocess, "run", lambda cmd, **kw: calls.append(cmd) or real(cmd, **kw))
-    runs = training.train_missing(budget, [Variant(1, 0), Variant(8, 0)], out, parallel=2)
+    def counting_run(cmd, **kw):  # the module is global: count the training commands alone
+        if "perception.stereopose.train" in cmd:
+            calls.append(cmd)
+        return real(cmd, **kw)
+    monkeypatch.setattr(training.subprocess, "run", counting_run)
+    small = dict(image_size=(160, 120), spp=2, depth_sensor="heuristic", num_objects=(1, 2), min_visible_pixels=20)
+    evaluated = []
+
+    def then(variant, run):
+        assert (run / "model.pt").exists() and training.is_finished(out / variant.name)
+        evaluated.append(evaluate_variant(variant, run, out / variant.name, key, n_boot=20, **small))
+    assert training.train_each(budget, [Variant(1, 0), Variant(8, 0)], out, 2, then) == []
     by_variant = {Path(cmd[cmd.index("--out") + 1]).name: cmd for cmd in calls}  # the two run in parallel
     assert len(calls) == 2 and "--no-back-view" in by_variant["row1_seed0"] and "--no-back-view" not in by_variant["row8_seed0"]
+    assert len(evaluated) == 2 and all(m["objects"] >= 3 for m in evaluated)
     for name in ("row1_seed0", "row8_seed0"):
         record = json.loads((out / name / "train.json").read_text())
-        assert record["finished"] and record["steps"] == 2 and (runs[name] / "model.pt").exists()
+        assert record["finished"] and record["steps"] == 2 and record["data"]["categories"] == ["mug"]
         assert json.loads((out / name / "budget.json").read_text())["variant"] == name
+        assert is_evaluated(out / name, key) and not (out / name / "model.pt").exists()
+        records = read_records(out / name / RECORDS_FILE)
+        assert {r["estimator"] for r in records} == {f"ablation_{name}"} and all(r["category"] == "mug" for r in records)
+        assert json.loads((out / name / "metrics.json").read_text())["objects"] == evaluated[0]["objects"]
     config = json.loads((out / "row1_seed0" / "config.json").read_text())
     assert config["model"]["back_view"] is False and config["loss"]["epipolar"] is False
-    training.train_missing(budget, [Variant(1, 0), Variant(8, 0), Variant(2, 0)], out, parallel=2)
-    assert len(calls) == 3 and "--no-parallax-attention" in calls[2] and "--no-back-view" not in calls[2]
+    assert config["data"]["categories"] == ["mug"]
+    # a new machine: no weights, no renders; the kept variants are neither trained nor evaluated
+    shutil.rmtree(tmp_path / "cache")
+    monkeypatch.setattr(ablation, "evaluate_variant", lambda *a, **k: pytest.fail("a kept variant was evaluated"))
+    argv = ["--data", str(shard_dir), "--out", str(out), "--steps", "2", "--batch-size", "4", "--objects", "3",
+            "--n-boot", "20", "--rows", "1", "8", "--no-spread", *[a for item in TINY for a in ("--set", item)]]
+    assert ablation.main(argv) == 0 and len(calls) == 2
+    table = json.loads((out / "ablation.json").read_text())
+    assert table["partial"] is False and set(table["rows"]) == {"row1_seed0", "row8_seed0"}
