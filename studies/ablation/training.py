@@ -21,6 +21,7 @@ from typing import Callable
 from common.atomic import atomic_write_text
 from assets.cache import cache_dir
 from perception.stereopose.config import check_categories
+from perception.stereopose.shards import read_manifest
 from studies.ablation.variants import Variant
 
 KEPT_FILES = ("train.json", "config.json", "loss_log.jsonl", "loss_curve.png", "render_settings.json")
@@ -49,8 +50,19 @@ class Budget:
         check_categories(tuple(self.categories))
 
     def key(self) -> str:
-        """A short hash naming this budget's runs under the cache dir."""
-        return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:12]
+        """A short hash of the budget naming its runs (under the cache dir) and its kept evaluations;
+        the data enter by `data_identity`, not by path, so the key is the same on another machine."""
+        fields = {**asdict(self), "data": data_identity(self.data),
+                  "val_data": data_identity(self.val_data) if self.val_data else None}
+        return hashlib.sha256(json.dumps(fields, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def data_identity(root: str) -> dict:
+    """What names a shard directory on any machine: its folder name, format, split, crop size,
+    categories, shard and sample counts (from its manifest.json; the shards may lie elsewhere)."""
+    manifest = read_manifest(root)
+    return {"name": Path(root).expanduser().absolute().name, "split": manifest.split, "crop_size": manifest.crop_size,
+            "categories": list(manifest.categories), "shards": len(manifest.shards), "samples": manifest.samples}
 
 
 def run_dir(budget: Budget, variant: Variant) -> Path:

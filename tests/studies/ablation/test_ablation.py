@@ -97,6 +97,17 @@ def test_each_run_trains_on_the_budget_categories():
         training.Budget(data="d", categories=("jug",))
 
 
+def test_the_budget_key_names_the_data_by_content_not_path(tmp_path):
+    """The same shard directory on another machine (another home) keeps its kept evaluations."""
+    here = write_shard_dir(tmp_path / "a" / "shards", n_samples=4, per_shard=4, crop_size=32)
+    there = tmp_path / "b" / "shards"
+    shutil.copytree(here, there)
+    assert training.Budget(data=str(here)).key() == training.Budget(data=str(there)).key()
+    assert training.Budget(data=str(here)).key() != training.Budget(data=str(here), steps=10).key()
+    more = write_shard_dir(tmp_path / "c" / "shards", n_samples=8, per_shard=4, crop_size=32)
+    assert training.Budget(data=str(more)).key() != training.Budget(data=str(here)).key()
+
+
 def _keep(out: Path, name: str, records: list[dict], key: dict) -> None:
     """What a finished, evaluated variant leaves under OUT/<variant>/ (no weights anywhere)."""
     kept = out / name
