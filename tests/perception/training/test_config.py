@@ -38,10 +38,18 @@ def test_every_config_extends_the_base_and_each_field_it_declares_has_a_docstrin
             assert source.split(line, 1)[1].lstrip().startswith('"""'), f"{section.__name__}.{name} lacks a docstring"
 
 
+def _overlay(default: dict, stored: dict) -> dict:
+    """`default` with every value `stored` has (recursively)."""
+    return {k: _overlay(v, stored[k]) if isinstance(v, dict) and k in stored else stored.get(k, v)
+            for k, v in default.items()}
+
+
 @pytest.mark.parametrize("cls, presets, shipped", CONFIGS)
 def test_shipped_config_json_parses_to_the_same_values(cls, presets, shipped):
+    """Every value of the file is kept; a field added after the checkpoint takes the class default."""
     config = load_config(CHECKPOINT_ROOT / shipped, cls)
-    assert json.loads(config_to_json(config)) == json.loads((CHECKPOINT_ROOT / shipped / "config.json").read_text())
+    stored = json.loads((CHECKPOINT_ROOT / shipped / "config.json").read_text())
+    assert json.loads(config_to_json(config)) == _overlay(json.loads(config_to_json(cls())), stored)
     assert cls.from_json(config.to_json()) == config and config.name == "cpu"
 
 
