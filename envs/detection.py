@@ -1,12 +1,19 @@
-"""The detection input of the observation: instance masks from the renderer, optionally perturbed.
+"""The detection input of the observation: instance masks from the renderer, optionally perturbed,
+or from the trained segmenter (`masks="learned"`).
 
 Like KeyPose and StereoPose, estimators are given the object regions; `mask_noise_px` > 0 makes
 that detection imperfect by eroding or dilating each instance's mask by a random number of pixels.
+With the segmenter, the masks, slots and categories are its own (`learned_detection`).
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import cv2
 import numpy as np
+
+if TYPE_CHECKING:
+    from envs.segmenter.segmenter import Segmenter
 
 
 def remap_slots(mask: np.ndarray, slots: np.ndarray) -> np.ndarray:
@@ -29,3 +36,15 @@ def perturb_masks(mask: np.ndarray, max_px: int, rng: np.random.Generator) -> np
             region = (cv2.dilate if amount > 0 else cv2.erode)(region, kernel)
         out[(region > 0) & ((out == 0) | (mask == slot))] = slot
     return out
+
+
+def learned_detection(segmenter: "Segmenter", left_rgb: np.ndarray, right_rgb: np.ndarray, K: np.ndarray,
+                      baseline: float, max_objects: int) -> dict[str, np.ndarray]:
+    """The observation's detection entries from the segmenter's stereo slots: `instance_mask`,
+    `instance_mask_right` (H, W) uint8, `category` (max_objects,) int64 (−1 empty) and
+    `slot_score` (max_objects,) float64, the slot's confidence in [0, 1] (0 for empty slots)."""
+    stereo = segmenter.segment_stereo(left_rgb, right_rgb, K, baseline, max_objects)
+    score = np.zeros(max_objects, np.float64)
+    score[:len(stereo.scores)] = np.clip(stereo.scores, 0.0, 1.0)
+    return {"instance_mask": stereo.instance_mask, "instance_mask_right": stereo.instance_mask_right,
+            "category": stereo.category.astype(np.int64), "slot_score": score}

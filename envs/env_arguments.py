@@ -17,6 +17,9 @@ BASELINE_M = (0.005, 0.5)
 MAX_OBJECTS = (1, 255)
 """Allowed `max_objects` (instance masks are uint8: slot 255 is the last one)."""
 MASK_NOISE_PX = (0, 64)
+MASK_SOURCES = ("gt", "learned")
+"""Where the observation's instance masks and categories come from: the renderer, or the trained
+segmenter run on the rendered RGB views (`envs.segmenter`)."""
 
 
 @dataclass(frozen=True)
@@ -89,3 +92,14 @@ def check_env_arguments(categories, split, num_objects, image_size, fx, baseline
     return EnvArguments(categories, split, (lo, hi), width, height, focal,
                         real("baseline", baseline, *BASELINE_M), max_objects,
                         integer("mask_noise_px", mask_noise_px, *MASK_NOISE_PX))
+
+
+def mask_source(masks, mask_noise_px: int = 0) -> str:
+    """`masks` when it names a mask source (`MASK_SOURCES`); ValueError naming `masks` otherwise, or
+    when `mask_noise_px` > 0 (it perturbs the renderer's masks) is asked of the learned ones."""
+    if not isinstance(masks, str) or masks not in MASK_SOURCES:
+        raise ValueError(f"masks must be one of {', '.join(map(repr, MASK_SOURCES))}, got {masks!r}")
+    if masks == "learned" and mask_noise_px:
+        raise ValueError(f"mask_noise_px perturbs the renderer's masks and needs masks='gt', "
+                         f"got masks='learned' with mask_noise_px={mask_noise_px}")
+    return masks

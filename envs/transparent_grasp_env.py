@@ -11,8 +11,8 @@ from gymnasium.error import ClosedEnvironmentError
 
 from assets import CATEGORIES
 from envs.camera import Intrinsics
-from envs.detection import perturb_masks, remap_slots
-from envs.env_arguments import RENDER_BACKENDS, check_env_arguments, flag, integer
+from envs.detection import learned_detection, perturb_masks, remap_slots
+from envs.env_arguments import RENDER_BACKENDS, check_env_arguments, flag, integer, mask_source
 from envs.mitsuba_scene import RenderConfig
 from physics.world import PhysicsWorld
 from envs.renderer import RenderOutput, StereoRenderer
@@ -61,7 +61,10 @@ class TransparentGraspEnv(gym.Env):
     none, i = slot i: the detection input, optionally noisy); `category` (K_max,) int64 (category
     id of slot i at index i - 1, −1 = empty); `K` (3, 3) intrinsics of both views; `baseline` (1,)
     stereo baseline (m; shape (1,), not (), which RL clients such as stable-baselines3 need);
-    `T_world_camera` (4, 4) left camera pose (OpenCV axes). Ground truth is never in the
+    `T_world_camera` (4, 4) left camera pose (OpenCV axes). With `masks="learned"` the masks,
+    slots and categories are the trained segmenter's (`envs.segmenter`, run on the two RGB views:
+    its instances, its categories, its left-right association), and `slot_score` (K_max,)
+    float64 adds each slot's confidence in [0, 1] (0 = empty slot). Ground truth is never in the
     observation.
 
     ## Rewards
@@ -87,7 +90,9 @@ class TransparentGraspEnv(gym.Env):
     `depth_sensor` ("active_stereo", "heuristic", "none"), `ground_truth_maps` (bool: put depth and
     NOCS maps in `info`), `render_backend` ("auto", "cuda", "llvm", "scalar"), `baseline` (m),
     `max_objects` (K_max), `mask_noise_px`, `render_mode` ("rgb_array": the left image), `denoise`
-    (bool, default True: the RGB views are denoised with Intel Open Image Denoise; IR stays raw).
+    (bool, default True: the RGB views are denoised with Intel Open Image Denoise; IR stays raw),
+    `masks` ("gt", the default: the renderer's masks and true categories; "learned": the trained
+    segmenter's, which takes `mask_noise_px` = 0).
     Every argument is checked when the env is built; a bad one is a ValueError naming it and its
     allowed range (`envs/env_arguments.py`: image sides 16–8192 px, baseline 0.005–0.5 m,
     1 <= num_objects <= max_objects <= 255, integer spp >= 1, fx > 0, 0 <= mask_noise_px <= 64).
@@ -96,6 +101,8 @@ class TransparentGraspEnv(gym.Env):
     ## Info
     `objects`: one dict per object on the table with `slot`, `category`, `instance`, `R`, `t`
     (object -> left camera), `extents`, `handle_visible`, `visible_fraction`, `pixels`;
+    `gt_masks`: the renderer's exact `instance_mask` and `instance_mask_right` (H, W) uint8 in the
+    slots of `objects` (with `masks="gt"` and no mask noise, the observation's masks);
     `grasp` (after a step): success, held object slot, failure reason, ...; `settle`: the physics
     report; `physics_blowup`: blow-up reports ([] normally); with
     `ground_truth_maps=True` also `maps`: `depth_gt` and front/back NOCS of both views (H, W, 3).
@@ -116,7 +123,8 @@ class TransparentGraspEnv(gym.Env):
                  image_size=(640, 480), fx: float | None = None, spp: int = RenderConfig.spp,
                  depth_sensor: str = "active_stereo", ground_truth_maps: bool = False,
                  render_backend: str = "auto", baseline: float = 0.12, max_objects: int = 6,
-                 mask_noise_px: int = 0, render_mode: str | None = None, denoise: bool = True):
+                 mask_noise_px: int = 0, render_mode: str | None = None, denoise: bool = True,
+                 masks: str = "gt"):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"unsupported render_mode {render_mode!r}; only 'rgb_array'")
         if render_backend not in RENDER_BACKENDS:
@@ -124,6 +132,7 @@ class TransparentGraspEnv(gym.Env):
         args = check_env_arguments(categories, split, num_objects, image_size, fx, baseline, max_objects,
                                    mask_noise_px)
         spp = integer("spp", spp, 1)
+        self.masks = mask_source(masks, args.mask_noise_px)
         width, height, max_objects = args.width, args.height, args.max_objects
         self.render_mode = render_mode
         self.sampling = SceneSampling(categories=args.categories, split=args.split, num_objects=args.num_objects,
@@ -139,7 +148,12 @@ class TransparentGraspEnv(gym.Env):
         self.world = PhysicsWorld()
         self.workspace = Workspace()
         self.executor = GraspExecutor(self.world, workspace=self.workspace)
-        self.observation_space = spaces.Dict({
+        self.segmenter = None
+        if self.masks == "learned":
+            from envs.segmenter.segmenter import Segmenter  # torch is imported only for learned masks
+
+            self.segmenter = Segmenter.load()
+        observation = {
             "left_rgb": spaces.Box(0, 255, (height, width, 3), np.uint8),
             "right_rgb": spaces.Box(0, 255, (height, width, 3), np.uint8),
             "depth": spaces.Box(0.0, np.inf, (height, width), np.float32),
@@ -149,7 +163,10 @@ class TransparentGraspEnv(gym.Env):
             "K": spaces.Box(-np.inf, np.inf, (3, 3), np.float64),
             "baseline": spaces.Box(0.0, np.inf, (1,), np.float64),
             "T_world_camera": spaces.Box(-np.inf, np.inf, (4, 4), np.float64),
-        })
+        }
+        if self.segmenter is not None:
+            observation["slot_score"] = spaces.Box(0.0, 1.0, (max_objects,), np.float64)
+        self.observation_space = spaces.Dict(observation)
         self.action_space = spaces.Box(
             np.array([*self.workspace.low, -1, -1, -1, -1, 0.0], np.float32),
             np.array([*self.workspace.high, 1, 1, 1, 1, MAX_OPENING], np.float32), dtype=np.float32)
@@ -239,8 +256,9 @@ class TransparentGraspEnv(gym.Env):
         out = self.renderer.render(spec, nocs_maps=self.ground_truth_maps)
         slots = np.array([i + 1 for i in active], np.uint8)
         rng = self.np_random
-        left_mask = perturb_masks(remap_slots(out.left.instance_mask, slots), self.mask_noise_px, rng)
-        right_mask = perturb_masks(remap_slots(out.right.instance_mask, slots), self.mask_noise_px, rng)
+        gt_left, gt_right = remap_slots(out.left.instance_mask, slots), remap_slots(out.right.instance_mask, slots)
+        left_mask = perturb_masks(gt_left, self.mask_noise_px, rng)
+        right_mask = perturb_masks(gt_right, self.mask_noise_px, rng)
         category = np.full(self.max_objects, -1, np.int64)
         for i in active:
             category[i] = CATEGORIES.index(self.world.asset(i).category)
@@ -249,13 +267,18 @@ class TransparentGraspEnv(gym.Env):
                "instance_mask": left_mask, "instance_mask_right": right_mask, "category": category,
                "K": rig.intrinsics.K, "baseline": np.array([rig.baseline], np.float64), "T_world_camera": rig.T_world_left.copy()}
         info = {"objects": self._object_truth(spec, active, out), "settle": dict(self._settle),
-                "physics_blowup": [str(b) for b in self.world.check_blowup()]}
+                "physics_blowup": [str(b) for b in self.world.check_blowup()],
+                "gt_masks": {"instance_mask": gt_left, "instance_mask_right": gt_right}}
         self.timings = dict(out.timings)
+        if self.segmenter is not None:
+            start = time.perf_counter()
+            obs.update(learned_detection(self.segmenter, out.left_rgb, out.right_rgb, rig.intrinsics.K, rig.baseline,
+                                         self.max_objects))
+            self.timings["segment"] = time.perf_counter() - start
         if self.ground_truth_maps:
             info["maps"] = {"depth_gt": out.left.depth, "left_front": out.left.front_nocs, "left_back": out.left.back_nocs,
                             "right_front": out.right.front_nocs, "right_back": out.right.back_nocs,
-                            "left_instance": remap_slots(out.left.instance_mask, slots),
-                            "right_instance": remap_slots(out.right.instance_mask, slots)}
+                            "left_instance": gt_left, "right_instance": gt_right}
         self._obs, self._info = obs, info
         return self._fresh_copies()
 

@@ -38,6 +38,9 @@ class Observation:
     """Stereo baseline (m)."""
     T_world_camera: np.ndarray
     """(4, 4) pose of the left camera in the world (z up, table top z = 0)."""
+    slot_score: np.ndarray | None = None
+    """(K_max,) float64 confidence in [0, 1] of slot i at index i - 1, given by a learned detector
+    (the env's `masks="learned"`); None when the masks are the renderer's."""
 
     @classmethod
     def from_dict(cls, obs: Mapping[str, Any]) -> "Observation":
@@ -54,15 +57,21 @@ class Observation:
                            ("instance_mask_right", (h, w)), ("K", (3, 3)), ("T_world_camera", (4, 4))):
             if np.shape(obs[key]) != shape:
                 raise ValueError(f"{key} must have shape {shape}, got {np.shape(obs[key])}")
+        score = obs.get("slot_score")
+        if score is not None and np.shape(score) != np.shape(obs["category"]):
+            raise ValueError(f"slot_score must have the shape of category {np.shape(obs['category'])}, "
+                             f"got {np.shape(score)}")
         return cls(left, np.asarray(obs["right_rgb"]), np.asarray(obs["depth"], np.float32),
                    np.asarray(obs["instance_mask"]), np.asarray(obs["instance_mask_right"]),
                    np.asarray(obs["category"], np.int64), np.asarray(obs["K"], np.float64),
-                   _scalar("baseline", obs["baseline"]), np.asarray(obs["T_world_camera"], np.float64))
+                   _scalar("baseline", obs["baseline"]), np.asarray(obs["T_world_camera"], np.float64),
+                   None if score is None else np.asarray(score, np.float64))
 
     def copy(self) -> "Observation":
         """A deep copy: every array is new, so changes to it never reach the original."""
         return dataclasses.replace(self, **{f.name: np.array(getattr(self, f.name), copy=True)
-                                            for f in dataclasses.fields(self) if f.name != "baseline"})
+                                            for f in dataclasses.fields(self)
+                                            if f.name != "baseline" and getattr(self, f.name) is not None})
 
     @property
     def image_size(self) -> tuple[int, int]:

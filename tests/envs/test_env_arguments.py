@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from envs.env_arguments import check_env_arguments
+from envs.env_arguments import check_env_arguments, mask_source
 from envs.transparent_grasp_env import TransparentGraspEnv
 
 GOOD = dict(categories=("cup",), split="test", num_objects=(1, 2), image_size=(96, 72), fx=None, baseline=0.12,
@@ -35,7 +35,16 @@ def test_good_arguments_are_normalised():
     (dict(image_size=[0, 0]), "image_size"), (dict(categories=[]), "categories"), (dict(spp=0), "spp"),
     (dict(spp=2.5), "spp"), (dict(baseline=float("nan")), "baseline"), (dict(render_backend="vulkan"), "render_backend"),
     (dict(ground_truth_maps="yes"), "ground_truth_maps"), (dict(num_objects=2.7), "num_objects"),
+    (dict(masks="GT"), "masks must be one of 'gt', 'learned'"), (dict(masks=None), "masks must be"),
+    (dict(masks=["gt"]), "masks must be"), (dict(masks="learned", mask_noise_px=2), "mask_noise_px .* masks='gt'"),
 ])
 def test_the_env_refuses_bad_arguments_when_built(kwargs, message):
     with pytest.raises(ValueError, match=message):
         TransparentGraspEnv(**{"image_size": (96, 72), "spp": 2, **kwargs})
+
+
+def test_mask_sources_are_named_and_the_default_is_the_renderers():
+    assert mask_source("gt") == "gt" and mask_source("learned") == "learned" and mask_source("gt", 3) == "gt"
+    env = TransparentGraspEnv(image_size=(96, 72), spp=2)
+    assert env.masks == "gt" and env.segmenter is None and "slot_score" not in env.observation_space.spaces
+    env.close()
