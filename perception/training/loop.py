@@ -189,7 +189,7 @@ def run_training(run: TrainRun, build: Callable[[TrainRun], ModelTraining]) -> d
         record["lineage"] = earlier + [stage_summary(record, t.batch_size)]
         record["samples_seen_total"] = samples_seen_total(record["lineage"])
         directories = [out]
-        if t.snapshot_every and step % t.snapshot_every == 0:
+        if t.snapshot_every and step % t.snapshot_every == 0 and not finished:  # the last one is `out` itself
             directories.append(out / SNAPSHOTS / f"step-{step:06d}")
         for directory in directories:
             save_checkpoint(directory, model, run.config, record)
