@@ -13,7 +13,9 @@ and this command adds a grasp-success bar chart, qualitative sheets and timings.
 and the network / solver split where an estimator reports it). With `--objects N` scenes are taken
 in order until N objects are evaluated (the last scene whole), whatever the number of workers;
 `--splits` does that per category split. `--mode clear` runs the env's own table-clearing
-episodes instead and reports success rate and percent cleared.
+episodes instead and reports success rate and percent cleared. `--masks learned` gives every
+estimator the trained segmenter's masks and categories instead of the renderer's, each detection
+matched to its object by mask IoU (docs/benchmark.md §masks).
 """
 from __future__ import annotations
 
@@ -29,6 +31,9 @@ from tqdm import tqdm
 
 from assets.warm_cache import instances, warm
 from common.atomic import atomic_write_text
+from envs.env_arguments import MASK_SOURCES
+from envs.segmenter.checkpoint import load_segmenter_net
+from envs.segmenter.segmenter import DEFAULT_CHECKPOINT
 from eval.bench.config import DEFAULT_ESTIMATORS, BenchmarkConfig, scene_count, scene_id
 from eval.bench.scene import make_estimators
 from eval.bench.store import RecordStore
@@ -66,8 +71,11 @@ def parse_kwargs(items: list[str]) -> dict:
 
 def check_estimators(config: BenchmarkConfig) -> None:
     """Fail fast, before any rendering, on an unknown estimator, bad arguments, a missing or
-    corrupt checkpoint, or two estimators with one name; warn (stderr, one line per estimator)
-    when a checkpoint was trained on other render settings than the run's."""
+    corrupt checkpoint (the segmenter's too, with learned masks), or two estimators with one name;
+    warn (stderr, one line per estimator) when a checkpoint was trained on other render settings
+    than the run's."""
+    if config.masks == "learned":
+        load_segmenter_net(DEFAULT_CHECKPOINT)
     for line in render_setting_warnings(make_estimators(config), run_render_settings(config)):
         print(line, file=sys.stderr)
 
@@ -216,6 +224,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--denoise", action=argparse.BooleanOptionalAction, default=BenchmarkConfig.denoise,
                         help="denoise the RGB views (OIDN); --no-denoise renders as the shipped checkpoints were trained")
     parser.add_argument("--sensor", default="active_stereo", choices=("active_stereo", "heuristic", "none"))
+    parser.add_argument("--masks", default=BenchmarkConfig.masks, choices=MASK_SOURCES,
+                        help="the estimators' masks and categories: gt (the renderer's) or learned (the trained "
+                             "segmenter's, matched to the objects by mask IoU >= 0.5)")
     parser.add_argument("--min-pixels", type=int, default=BenchmarkConfig.min_visible_pixels,
                         help="objects with fewer visible pixels in either view are not evaluated")
     parser.add_argument("--no-grasp", action="store_true", help="pose only, no grasp trials")
@@ -245,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
                       num_objects=tuple(args.num_objects), image_size=tuple(args.image_size),
                       depth_sensor=args.sensor, grasp=not args.no_grasp, min_visible_pixels=args.min_pixels,
                       qualitative=args.qualitative, estimate_timeout_s=args.estimate_timeout or None,
-                      denoise=args.denoise)
+                      denoise=args.denoise, masks=args.masks)
         if args.categories:
             fields["categories"] = tuple(args.categories)
         if args.spp is not None:

@@ -4,6 +4,7 @@ Each step the estimator sees the current observation, the planner proposes grasp
 estimated object, the best-ranked one is executed, and a held object leaves the table; the
 episode ends when the table is clear or after `2 x objects` attempts. Reported per estimator:
 grasp success rate over attempts and the percentage of objects cleared (VGN's two figures).
+With learned masks the oracle answers for the detected objects only (`eval.bench.detections`).
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from pathlib import Path
 
 from envs.transparent_grasp_env import TransparentGraspEnv
 from eval.bench.config import BenchmarkConfig, scene_id, scene_seed
+from eval.bench.detections import detection_truth, slot_matches
 from eval.bench.scene import make_estimators
 from eval.bench.store import RecordStore
 from eval.estimate_guard import run_estimator
@@ -29,7 +31,8 @@ def clear_table(env: TransparentGraspEnv, estimator, seed: int, timeout_s: float
     reasons: list[str] = []
     for _ in range(2 * n_objects):
         o = Observation.from_dict(obs)
-        outcome = run_estimator(estimator, o, info, timeout_s)
+        truth = info if env.masks == "gt" else detection_truth(info, slot_matches(env.masks, o, info), o)
+        outcome = run_estimator(estimator, o, truth, timeout_s)
         if outcome.call_error:  # counts as a failed attempt, never a crash
             reasons.append(f"estimator error: {outcome.call_error}")
             attempts += 1

@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from assets import CATEGORIES
-from envs.env_arguments import check_env_arguments, flag, integer, real
+from envs.env_arguments import check_env_arguments, flag, integer, mask_source, real
 from envs.mitsuba_scene import RenderConfig
 from envs.sensors import check_sensor
 from eval.bench.environment import ENVIRONMENT_KEYS
@@ -50,6 +50,10 @@ class BenchmarkConfig:
     dataset: str | None = None
     """"tod:PATH": the frames of a TOD-layout dataset (`eval.datasets`) instead of rendered scenes
     (pose only; `scenes` is then the most frames to take, in name order)."""
+    masks: str = "gt"
+    """The estimators' detection input (the env's `masks`): "gt", the renderer's masks and
+    categories, or "learned", the trained segmenter's, matched to the objects by mask IoU
+    (docs/benchmark.md §masks)."""
 
     def __post_init__(self) -> None:
         if not self.estimators:
@@ -70,6 +74,10 @@ class BenchmarkConfig:
         integer("estimator_threads", self.estimator_threads, 1, 256)
         if self.estimate_timeout_s is not None:
             real("estimate_timeout_s", self.estimate_timeout_s, 0.001, 1e6)
+        mask_source(self.masks)
+        if self.dataset is not None and self.masks != "gt":
+            raise ValueError("masks='learned' runs the env's segmenter on rendered scenes; a recorded dataset "
+                             "brings its own masks (--dataset takes --masks gt)")
         if self.dataset is not None:
             from eval.datasets import parse_spec
 
@@ -78,9 +86,12 @@ class BenchmarkConfig:
                 raise ValueError("a recorded dataset is pose only: grasp must be False (--no-grasp)")
 
     def env_kwargs(self, ground_truth_maps: bool) -> dict:
-        return {"categories": list(self.categories), "split": self.split, "num_objects": list(self.num_objects),
-                "image_size": list(self.image_size), "spp": self.spp, "depth_sensor": self.depth_sensor,
-                "ground_truth_maps": ground_truth_maps, "denoise": self.denoise}
+        """The env's arguments; `masks` only when learned (the env's default otherwise), so scene
+        caches keyed by these arguments stay valid for runs on the renderer's masks."""
+        kwargs = {"categories": list(self.categories), "split": self.split, "num_objects": list(self.num_objects),
+                  "image_size": list(self.image_size), "spp": self.spp, "depth_sensor": self.depth_sensor,
+                  "ground_truth_maps": ground_truth_maps, "denoise": self.denoise}
+        return kwargs if self.masks == "gt" else {**kwargs, "masks": self.masks}
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)

@@ -1,5 +1,6 @@
 """One benchmark scene: one reset and one render, every estimator on that observation, every
-estimator's best grasp of every object tried from the same saved physics state."""
+estimator's best grasp of every object tried from the same saved physics state. With learned
+masks, each observed slot is matched to its object by mask IoU first (`eval.bench.detections`)."""
 from __future__ import annotations
 
 import contextlib
@@ -11,8 +12,9 @@ import numpy as np
 from common.workers import note
 from envs.transparent_grasp_env import TransparentGraspEnv
 from eval.bench.config import BenchmarkConfig, scene_id, scene_seed
+from eval.bench.detections import detection_truth, slot_matches, truth_masks
+from eval.bench.scene_records import estimator_records, pred_fields
 from eval.datasets import open_dataset
-from eval.records import make_record
 from grasping.planner import grasp_to_action, plan_grasps
 from eval.estimate_guard import Outcome, run_estimator
 from perception import EstimatorLike, Observation, PoseEstimate, make_estimator
@@ -42,14 +44,6 @@ def object_timings(estimator, outcome: Outcome, asked: int):
         solve = float(solver.get(slot, 0.0))
         return {"latency_s": network + solve, "network_s": network, "solver_s": solve}
     return timing
-
-
-def _gt(obj: dict) -> dict:
-    return {"R": obj["R"], "t": obj["t"], "extents": obj["extents"], "handle_visible": bool(obj["handle_visible"])}
-
-
-def _pred(e: PoseEstimate) -> dict:
-    return {"R": e.R, "t": e.t, "extents": e.extents, "score": e.score, "category": e.category}
 
 
 def make_estimators(config: BenchmarkConfig) -> dict[str, EstimatorLike]:
@@ -107,47 +101,38 @@ class SceneRunner:
         if self.dataset is not None:
             obs_dict, info = self.dataset.read(index)
         else:
-            obs_dict, info = self.env.reset(seed=scene_seed(c, index))
+            with torch_threads(c.estimator_threads) if c.masks == "learned" else contextlib.nullcontext():
+                obs_dict, info = self.env.reset(seed=scene_seed(c, index))  # learned masks: the segmenter runs here
         obs = Observation.from_dict(obs_dict)
-        right_pixels = {s: int(n) for s, n in zip(*np.unique(obs.instance_mask_right, return_counts=True))}
+        matches = slot_matches(c.masks, obs, info)  # observed slot -> the object it is
+        right_pixels = {s: int(n) for s, n in zip(*np.unique(truth_masks(obs, info)[1], return_counts=True))}
         evaluated = [o for o in info["objects"]
                      if o["pixels"] >= c.min_visible_pixels and right_pixels.get(o["slot"], 0) >= c.min_visible_pixels]
-        ignored = {o["slot"] for o in info["objects"]} - {o["slot"] for o in evaluated}
+        truth = info if c.masks == "gt" else detection_truth(info, matches, obs)
         records, poses = [], {}
         for spec, estimator in self.estimators.items():
             if estimator.name in crashed:
                 message = crashed[estimator.name]
-                outcome = Outcome({}, {o["slot"]: message for o in info["objects"]}, 0.0, message)
+                outcome = Outcome({}, {o["slot"]: message for o in truth["objects"]}, 0.0, message)
             else:
                 note(estimator.name)
                 with torch_threads(c.estimator_threads):
-                    outcome = run_estimator(estimator, obs, info, c.estimate_timeout_s)
+                    outcome = run_estimator(estimator, obs, truth, c.estimate_timeout_s)
                 note(None)
-            valid, errors, latency = outcome.valid, outcome.errors, outcome.latency_s
-            timing = object_timings(estimator, outcome, len(obs.slots()))
-            poses[estimator.name] = valid
-            for o in evaluated:
-                pred = valid.get(o["slot"])
-                grasp = self._grasp(obs, o["slot"], pred, valid) if c.grasp else None
-                extra = {"error": errors[o["slot"]]} if pred is None and o["slot"] in errors else {}
-                times = timing(o["slot"])
-                records.append(make_record(name, estimator.name, o["category"], o["slot"], _gt(o),
-                                           _pred(pred) if pred else None, grasp, times.pop("latency_s"),
-                                           instance=o["instance"], visible_fraction=o["visible_fraction"],
-                                           scene_latency_s=latency, **times, **extra))
-            for slot, pred in valid.items():
-                if slot not in {o["slot"] for o in evaluated} and slot not in ignored:
-                    records.append(make_record(name, estimator.name, pred.category, None, None, _pred(pred),
-                                               None, timing(slot)["latency_s"], spurious_slot=slot))
+            poses[estimator.name] = valid = outcome.valid
+            trial = (lambda slot, gt_slot, pred: self._grasp(obs, slot, gt_slot, pred, valid)) if c.grasp else None
+            records += estimator_records(name, estimator.name, c.masks, evaluated, matches, outcome,
+                                         object_timings(estimator, outcome, len(obs.slots())), trial)
         qualitative = None
         if index < c.qualitative:
             qualitative = {"scene": name, "left_rgb": obs.left_rgb, "depth": obs.depth, "K": obs.K,
-                           "truth": evaluated, "poses": {n: {s: _pred(e) for s, e in v.items()} for n, v in poses.items()},
+                           "truth": evaluated, "poses": {n: {s: pred_fields(e) for s, e in v.items()} for n, v in poses.items()},
                            "extras": {n: {s: e.extras for s, e in v.items()} for n, v in poses.items()}}
         return SceneResult(name, records, qualitative, len(evaluated))
 
-    def _grasp(self, obs: Observation, slot: int, pred: PoseEstimate | None, valid: dict) -> dict:
-        """The trial of the best planned grasp of `slot` from this estimator's poses."""
+    def _grasp(self, obs: Observation, slot: int, gt_slot: int, pred: PoseEstimate | None, valid: dict) -> dict:
+        """The trial of the best planned grasp of observed `slot` (the object of `gt_slot`) from this
+        estimator's poses; it succeeds only when that object is held."""
         if pred is None:
             return {"success": False, "reason": "no_estimate"}
         others = [e for s, e in valid.items() if s != slot]
@@ -156,6 +141,6 @@ class SceneRunner:
             return {"success": False, "reason": "no_grasp_planned"}
         outcome = self.env.trial(grasp_to_action(grasps[0]))
         held = outcome["slot"]
-        reason = outcome["reason"] if not outcome["success"] else (None if held == slot else "wrong_object")
-        return {"success": bool(outcome["success"] and held == slot), "reason": reason, "held": held,
+        reason = outcome["reason"] if not outcome["success"] else (None if held == gt_slot else "wrong_object")
+        return {"success": bool(outcome["success"] and held == gt_slot), "reason": reason, "held": held,
                 "kind": grasps[0].kind, "phase": outcome["phase"]}

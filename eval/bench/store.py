@@ -25,8 +25,9 @@ class RecordStore:
 
     config.json is written with the first committed scene, so a run that fails before it (a bad
     option, a missing checkpoint) leaves nothing that blocks the corrected rerun. A directory
-    whose config.json differs in anything but `scenes` is refused; its `scenes` is the largest
-    number of scenes ever asked for, so a rerun with fewer scenes does not misdescribe it.
+    whose config.json differs in anything but `scenes` is refused (a run made with the other mask
+    source, `masks`, by name); its `scenes` is the largest number of scenes ever asked for, so a
+    rerun with fewer scenes does not misdescribe it.
     """
 
     def __init__(self, out: str | Path, config: BenchmarkConfig):
@@ -56,6 +57,10 @@ class RecordStore:
             except (ValueError, TypeError, KeyError) as err:
                 raise ValueError(f"{self.config_path} is not a benchmark configuration ({err}); "
                                  "choose another --out") from None
+            if stored.masks != config.masks:
+                raise ValueError(f"{self.out} holds a run made with masks={stored.masks!r} and this run asks for "
+                                 f"masks={config.masks!r}: records of two mask sources cannot be mixed; rerun with "
+                                 f"--masks {stored.masks} to resume it, or choose another --out")
             if _resumable(stored) != _resumable(config):
                 changed = sorted(k for k, v in _resumable(config).items() if _resumable(stored).get(k) != v)
                 raise ValueError(f"{self.out} holds a run with another configuration (differs in "
