@@ -48,13 +48,17 @@ demo: install
 # scene whole): 400 paired grasp trials per estimator pair, about 160 scenes (2.5 objects each,
 # 101 in the first 40): the paired-difference 95 % half-width of KeyPose vs StereoPose, 12.9 points
 # over those 101, projects (by 1/sqrt(n)) to about 6.5. BENCH_SCENES: the most scenes to try.
+# BENCH_MASKS: the estimators' masks, gt (the renderer's) or learned (the trained segmenter's,
+# docs/benchmark.md §masks); learned runs write to out/bench_learned (a run directory holds one source).
 BENCH_OBJECTS ?= 400
 BENCH_SCENES ?= 200
 BENCH_RENDER ?=
+BENCH_MASKS ?= gt
+BENCH_OUT ?= $(if $(filter learned,$(BENCH_MASKS)),out/bench_learned,out/bench)
 bench: install
 	$(PY) -m eval.benchmark --estimators stereopose stereopose_refined spd_completed sgpa_completed keypose oracle \
 		--split test --objects $(BENCH_OBJECTS) --scenes $(BENCH_SCENES) --workers $(JOBS) $(BENCH_RENDER) \
-		--out out/bench
+		--masks $(BENCH_MASKS) --out $(BENCH_OUT)
 
 
 clean:
