@@ -166,10 +166,11 @@ def summarize(records_path: Path, out: Path, config: BenchmarkConfig | None = No
 
 
 def summarize_splits(config: BenchmarkConfig, records: dict[str, Path], out: Path, protocol: str) -> str:
-    """`summarize` each split into `out/<split>`, then out/summary.json and summary.md: the Table I
-    columns of each split (from its own split row, with the 95 % intervals that resample instances
-    and scenes where metrics has them) beside the network / solver timings."""
-    summary: dict = {"protocol": protocol, "splits": {}, "timings": {}}
+    """`summarize` each split into `out/<split>`, then out/summary.json and summary.md (both naming
+    the protocol and the mask source): the Table I columns of each split (from its own split row,
+    with the 95 % intervals that resample instances and scenes where metrics has them) beside the
+    network / solver timings."""
+    summary: dict = {"protocol": protocol, "masks": config.masks, "splits": {}, "timings": {}}
     lines = ["| split | estimator | " + " | ".join(HEADLINE) + " | ms/obj | network ms/obj | solver ms/obj |",
              "|" + "---|" * (len(HEADLINE) + 5)]
     for split, path in records.items():
@@ -186,7 +187,8 @@ def summarize_splits(config: BenchmarkConfig, records: dict[str, Path], out: Pat
             lines.append(f"| {split} | {name} | " + " | ".join(cells) + " |")
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, allow_nan=False) + "\n")
     table = "\n".join(lines)
-    atomic_write_text(out / "summary.md", f"# Pose and grasp per category split (protocol {protocol})\n\n{table}\n")
+    atomic_write_text(out / "summary.md", f"# Pose and grasp per category split (protocol {protocol}, "
+                                          f"{config.masks} masks)\n\n{table}\n")
     return table
 
 

@@ -33,6 +33,7 @@ def test_splits_with_an_object_count_write_timed_records_and_a_summary(tmp_path)
         assert r["category"] == "mug" and r["latency_s"] >= r["solver_s"] >= 0 and r["network_s"] > 0
         assert r["pred"] is not None or r["error"]
     summary = json.loads((out / "summary.json").read_text())
+    assert summary["masks"] == "gt" and "gt masks" in (out / "summary.md").read_text().splitlines()[0]
     assert summary["splits"]["mug"]["oracle_5mm_5deg"]["10deg5cm"] == 100.0
     assert summary["timings"]["mug"]["stereopose"]["network_ms_per_object"] > 0
     assert (out / "summary.md").read_text().count("| mug |") == 3
