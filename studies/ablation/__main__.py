@@ -44,7 +44,7 @@ def is_done(out: Path, variant: Variant, key: dict) -> bool:
 
 def write_partial_table(variants: list[Variant], out: Path, key: dict, budget: Budget, n_boot: int) -> list[Variant]:
     """The table of the variants done (marked partial when some are not); returns the missing ones."""
-    done = [v for v in variants if is_done(out, v, key)]
+    done = sorted((v for v in variants if is_done(out, v, key)), key=lambda v: (v.seed, v.row))  # table order
     missing = [v for v in variants if v not in done]
     if missing:
         print(f"ablation: not evaluated yet: {', '.join(v.name for v in missing)}", flush=True)
