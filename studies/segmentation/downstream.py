@@ -11,7 +11,7 @@ two must hold the same splits, and their ground-truth objects are paired by (sce
 Per split and estimator: the AP columns of both runs (`metrics.json`, the runs' own scoring) and
 their difference; the share of objects within 10° / 5 cm and the grasp success (where grasps
 were tried), each with the paired bootstrap 95 % interval of learned − gt over the same objects
-(an object the segmenter missed counts as outside / failed) and McNemar's exact p. Writes
+(an object the segmenter missed, or labelled with another category, counts as outside / failed) and McNemar's exact p. Writes
 OUT.json and OUT.md; the goal rows (StereoPose: 10°5cm within 3 points, grasp success within 5)
 are marked met or missed.
 """
@@ -27,6 +27,7 @@ import numpy as np
 from common.atomic import atomic_write_text
 from eval.pose_errors import evaluate
 from eval.records import read_records
+from eval.score import split_mislabelled
 from eval.stats import mcnemar_exact, paired_bootstrap
 
 COLUMNS = ("3D50", "10deg5cm", "10deg10cm")
@@ -52,8 +53,9 @@ def records_of(run: Path) -> list[dict]:
 
 
 def per_object(records: list[dict]) -> dict[str, dict[tuple, tuple[bool, int]]]:
-    """estimator -> {(scene, object): (within 10° / 5 cm, grasp 1 / 0 / -1)} over ground-truth records."""
-    table = evaluate(records)
+    """estimator -> {(scene, object): (within 10° / 5 cm, grasp 1 / 0 / -1)} over ground-truth records;
+    an estimate under another category than the object's is a miss, as the scorer counts it."""
+    table = evaluate(split_mislabelled(records))
     within = (table.rot_err <= 10.0) & (table.trans_err <= 5.0)  # NaN (no prediction) compares False
     out: dict[str, dict[tuple, tuple[bool, int]]] = {}
     for i in np.flatnonzero(table.has_gt):

@@ -40,3 +40,10 @@ def test_runs_of_different_splits_are_refused(tmp_path, capsys):
     assert downstream.main(["--gt", str(tmp_path / "gt"), "--learned", str(tmp_path / "learned"),
                             "--out", str(tmp_path / "d")]) == 2
     assert "different splits" in capsys.readouterr().err and not (tmp_path / "d.json").exists()
+
+
+def test_an_estimate_under_another_category_is_outside(tmp_path):
+    write_run(tmp_path / "gt", [NEAR, NEAR], [None, None], 1.0)
+    write_run(tmp_path / "learned", [dict(NEAR, category="mug"), NEAR], [None, None], 1.0)
+    row = downstream.compare(tmp_path / "gt", tmp_path / "learned")["run"]["stereopose"]
+    assert row["within_10deg5cm"]["gt"] == 100.0 and row["within_10deg5cm"]["learned"] == 50.0
