@@ -56,7 +56,8 @@ def breakdown(config: BenchmarkConfig, scenes: int) -> dict:
             start = time.perf_counter()
             result = runner.run(index)
             total = time.perf_counter() - start
-            stages = {f"reset:{k}": float(v) for k, v in runner.env.timings.items()}
+            stages = {f"reset:{k}": float(v) for k, v in runner.env.timings.items()
+                      if k != "grasp"}  # "grasp": the last trial alone, counted in grasp_trials
             rows.append({"scene": result.scene, "objects": result.evaluated, "total_s": total, **clock, **stages,
                          "other_s": total - sum(clock.values())})
     finally:
