@@ -25,6 +25,9 @@ PAPER = {1: (88.1, 46.5, 16.8, 25.4), 2: (93.3, 55.4, 19.8, 29.3), 3: (89.9, 48.
          4: (96.4, 63.2, 21.3, 24.2), 5: (95.5, 75.2, 26.8, 31.0), 6: (93.6, 57.7, 21.6, 28.8),
          7: (93.0, 57.2, 21.1, 31.7), 8: (97.9, 77.4, 34.4, 38.2)}
 """The paper's Table III (mugs of its real test set), row -> COLUMNS."""
+ROTATION = "median_rot_err_deg"
+"""The median rotation error over the objects (a miss: 180 deg): graded where the 10 deg APs sit at
+the floor (not in the paper's table)."""
 
 
 def aligned_arrays(table: ErrorTable, estimator: str, trials: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -47,6 +50,13 @@ def aligned_arrays(table: ErrorTable, estimator: str, trials: list) -> tuple[np.
     return score, has_pred, tp & has_pred
 
 
+def rotation_errors(table: ErrorTable, estimator: str, trials: list) -> np.ndarray:
+    """(N,) rotation error in degrees per ground-truth object of `trials`; a miss counts as 180."""
+    rows = {table.trial[i]: i for i in np.flatnonzero((table.estimator == estimator) & table.has_gt & table.has_pred)}
+    errors = np.array([table.rot_err[rows[t]] if t in rows else 180.0 for t in trials], float)
+    return np.where(np.isfinite(errors), errors, 180.0)
+
+
 def ap_draws(score: np.ndarray, has_pred: np.ndarray, tp: np.ndarray, draws: np.ndarray) -> np.ndarray:
     """AP in percent per column for each row of `draws` (indices into the objects): (D, C)."""
     out = np.empty((len(draws), tp.shape[0]))
@@ -62,8 +72,9 @@ def interval(values: np.ndarray) -> tuple[float, float]:
 
 
 def ablation_table(table: ErrorTable, variants: list[Variant], n_boot: int = 1000, seed: int = 0) -> dict:
-    """{"objects", "n_boot", "rows": {variant: {column: {ap, lo, hi, diff, diff_lo, diff_hi}}}};
-    differences are against the full row of the same seed (absent for the full row itself)."""
+    """{"objects", "n_boot", "rows": {variant: {column: {ap, lo, hi, diff, diff_lo, diff_hi},
+    ROTATION: {median, lo, hi, diff, diff_lo, diff_hi}}}}; differences are against the full row of
+    the same seed (absent for the full row itself)."""
     trials = sorted({table.trial[i] for i in np.flatnonzero(table.has_gt)}, key=str)
     if not trials:
         raise ValueError("no ground-truth objects in the ablation records")
@@ -75,11 +86,13 @@ def ablation_table(table: ErrorTable, variants: list[Variant], n_boot: int = 100
     rng = np.random.default_rng(seed)
     draws = rng.integers(0, len(trials), size=(n_boot, len(trials)))
     identity = np.arange(len(trials))[None]
-    point, boot = {}, {}
+    point, boot, rot, rot_boot = {}, {}, {}, {}
     for v in variants:
         arrays = aligned_arrays(table, f"ablation_{v.name}", trials)
         point[v.name] = ap_draws(*arrays, identity)[0]
         boot[v.name] = ap_draws(*arrays, draws)
+        errors = rotation_errors(table, f"ablation_{v.name}", trials)
+        rot[v.name], rot_boot[v.name] = float(np.median(errors)), np.median(errors[draws], axis=1)
     rows = {}
     for v in variants:
         full = Variant(FULL_ROW, v.seed).name
@@ -91,18 +104,30 @@ def ablation_table(table: ErrorTable, variants: list[Variant], n_boot: int = 100
                 d_lo, d_hi = interval(boot[v.name][:, c] - boot[full][:, c])
                 cell.update(diff=float(point[v.name][c] - point[full][c]), diff_lo=d_lo, diff_hi=d_hi)
             cells[col] = cell
+        lo, hi = interval(rot_boot[v.name])
+        cell = {"median": rot[v.name], "lo": lo, "hi": hi}
+        if v.row != FULL_ROW and full in rot_boot:
+            d_lo, d_hi = interval(rot_boot[v.name] - rot_boot[full])
+            cell.update(diff=rot[v.name] - rot[full], diff_lo=d_lo, diff_hi=d_hi)
+        cells[ROTATION] = cell
         rows[v.name] = cells
     return {"objects": len(trials), "n_boot": n_boot, "columns": list(COLUMNS), "rows": rows}
 
 
 def spread(result: dict, variants: list[Variant]) -> dict:
-    """Run-to-run spread: per row trained from more than one seed, the AP range over its seeds."""
+    """Run-to-run spread: per row trained from more than one seed, the range over its seeds of each
+    AP and of the median rotation error."""
     by_row: dict[int, list[str]] = {}
     for v in variants:
         by_row.setdefault(v.row, []).append(v.name)
-    return {str(row): {col: max(result["rows"][n][col]["ap"] for n in names) -
-                       min(result["rows"][n][col]["ap"] for n in names) for col in COLUMNS}
+    value = lambda name, col: result["rows"][name][col]["median" if col == ROTATION else "ap"]  # noqa: E731
+    return {str(row): {col: max(value(n, col) for n in names) - min(value(n, col) for n in names)
+                       for col in (*COLUMNS, ROTATION)}
             for row, names in by_row.items() if len(names) > 1}
+
+
+def _diff(cell: dict) -> str:
+    return f"{cell['diff']:+.1f} [{cell['diff_lo']:+.1f}, {cell['diff_hi']:+.1f}]" if "diff" in cell else "–"
 
 
 def markdown(result: dict, variants: list[Variant], budget: dict) -> str:
@@ -115,20 +140,22 @@ def markdown(result: dict, variants: list[Variant], budget: dict) -> str:
              f"variant: {budget['steps']} steps x {budget['batch_size']} from scratch on `{budget['data']}`, "
              f"preset `{budget['config']}`, {budget['threads']} thread(s). A = back-view NOCS, B = parallax "
              "attention, C = epipolar loss. Cells: AP [95 % interval]; Δ8: paired difference against row 8 "
-             "of the same seed [95 % interval]; paper: its Table III.", "",
-             "| variant | A | B | C | " + " | ".join(f"{c} | Δ8 | paper" for c in COLUMNS) + " |",
-             "|---|---|---|---|" + "---:|---:|---:|" * len(COLUMNS)]
+             "of the same seed [95 % interval]; paper: its Table III; rot°: the median rotation error over the "
+             "objects (a miss counts as 180°; not in the paper).", "",
+             "| variant | A | B | C | " + " | ".join(f"{c} | Δ8 | paper" for c in COLUMNS) + " | rot° | Δ8 |",
+             "|---|---|---|---|" + "---:|---:|---:|" * len(COLUMNS) + "---:|---:|"]
     for v in variants:
         cells = result["rows"][v.name]
         parts = []
         for c, col in enumerate(COLUMNS):
             x = cells[col]
-            diff = f"{x['diff']:+.1f} [{x['diff_lo']:+.1f}, {x['diff_hi']:+.1f}]" if "diff" in x else "–"
-            parts.append(f"{x['ap']:.1f} [{x['lo']:.1f}, {x['hi']:.1f}] | {diff} | {PAPER[v.row][c]:.1f}")
+            parts.append(f"{x['ap']:.1f} [{x['lo']:.1f}, {x['hi']:.1f}] | {_diff(x)} | {PAPER[v.row][c]:.1f}")
+        x = cells[ROTATION]
+        parts.append(f"{x['median']:.1f} [{x['lo']:.1f}, {x['hi']:.1f}] | {_diff(x)}")
         lines.append(f"| {v.name} | " + " | ".join(mark(s) for s in ROWS[v.row]) + " | " + " | ".join(parts) + " |")
     runs = result.get("spread", {})
     if runs:
-        lines += ["", "Run-to-run spread (AP range over seeds): " + "; ".join(
+        lines += ["", "Run-to-run spread (range over seeds): " + "; ".join(
             f"row {row}: " + ", ".join(f"{c} {d:.1f}" for c, d in cols.items()) for row, cols in runs.items())]
     return "\n".join(lines) + "\n"
 

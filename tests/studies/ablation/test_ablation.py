@@ -11,7 +11,7 @@ from eval.pose_errors import evaluate
 from eval.records import make_record, read_records
 from studies.ablation import __main__ as ablation, training, variants
 from studies.ablation.evaluation import EVAL_FILE, RECORDS_FILE, evaluate_variant, evaluation_key, is_evaluated
-from studies.ablation.table import COLUMNS, ablation_table, write_table
+from studies.ablation.table import COLUMNS, ROTATION, ablation_table, write_table
 from studies.ablation.variants import ROWS, Variant, plan
 from tests.perception.stereopose.conftest import TINY
 from tests.perception.stereopose.synthetic_shards import write_shard_dir
@@ -75,11 +75,26 @@ def test_the_table_is_paired_and_its_intervals_cover_the_estimate(tmp_path):
     worse = result["rows"]["row1_seed0"]["10deg5cm"]
     assert worse["diff"] < 0 and worse["diff_hi"] < 0
     assert result["rows"]["row1_seed0"]["3D25"]["diff"] == 0  # the boxes are the same
+    rot1, rot8 = result["rows"]["row1_seed0"][ROTATION], result["rows"]["row8_seed0"][ROTATION]
+    assert rot8["median"] == pytest.approx(np.median(full), abs=1e-6)
+    assert rot1["diff"] == pytest.approx(5.0, abs=1e-6) and rot1["diff_lo"] == pytest.approx(5.0, abs=1e-6)
+    assert "diff" not in rot8 and rot8["lo"] <= rot8["median"] <= rot8["hi"]
     written = write_table(result, rows, {"steps": 3, "batch_size": 4, "data": "d", "config": "cpu", "threads": 1},
                           tmp_path)
     assert {p.name for p in written} == {"ablation.json", "ablation.md", "ablation.png"}
     assert "| row1_seed0 | – | – | – |" in (tmp_path / "ablation.md").read_text()
     assert json.loads((tmp_path / "ablation.json").read_text())["partial"] is False
+
+
+def test_a_missed_object_counts_as_the_worst_rotation_error():
+    records = _records({"row1_seed0": [1.0, 2.0, 3.0], "row8_seed0": [1.0, 2.0, 3.0]})
+    for record in records:
+        if record["estimator"] == "ablation_row1_seed0" and record["scene"] == "s1":
+            record["pred"] = None  # the third object: no estimate
+    result = ablation_table(evaluate(records), [Variant(1, 0), Variant(8, 0)], n_boot=20)
+    assert result["rows"]["row8_seed0"][ROTATION]["median"] == pytest.approx(2.0, abs=1e-6)
+    assert result["rows"]["row1_seed0"][ROTATION]["median"] == pytest.approx(2.0, abs=1e-6)  # of 1, 2, 180
+    assert result["rows"]["row1_seed0"]["3D25"]["ap"] < result["rows"]["row8_seed0"]["3D25"]["ap"]
 
 
 def test_rows_evaluated_on_other_objects_are_not_paired():
