@@ -1,9 +1,10 @@
-"""The ablation table: AP per row with paired bootstrap intervals, differences against row 8.
+"""The ablation table: AP per row with paired bootstrap intervals, differences against row 8 (and
+for the rows of one idea, 2-4, against row 1).
 
 Every variant is scored on the same objects (one benchmark run), so one bootstrap draw of the
 objects (with replacement, `n_boot` times) is applied to all rows at once: a row's interval is
-the 2.5-97.5 % percentile span of its AP over the draws, and its difference against the full
-model is taken draw by draw (paired). Protocol `all` (every ground truth counts). The records
+the 2.5-97.5 % percentile span of its AP over the draws, and its differences against the full
+model and against row 1 are taken draw by draw (paired). Protocol `all` (every ground truth counts). The records
 may come from one run per variant: the pairing needs the same ground-truth objects (scene, slot)
 in every variant's records, which the same scenes and seeds give, and is refused otherwise. A
 table of some rows only is written marked partial, naming the missing ones.
@@ -19,6 +20,10 @@ from common.atomic import atomic_write, atomic_write_text
 from eval.ap import IOU_COLUMNS, POSE_COLUMNS, average_precision, meets, within
 from eval.pose_errors import ErrorTable
 from studies.ablation.variants import FULL_ROW, ROWS, Variant
+
+BASE_ROW = 1
+"""No idea switched on: rows 2, 3 and 4 (one idea each) are also paired against it."""
+SINGLE_ROWS = (2, 3, 4)
 
 COLUMNS = ("3D25", "3D50", "10deg5cm", "10deg10cm")
 PAPER = {1: (88.1, 46.5, 16.8, 25.4), 2: (93.3, 55.4, 19.8, 29.3), 3: (89.9, 48.5, 18.7, 27.9),
@@ -73,8 +78,8 @@ def interval(values: np.ndarray) -> tuple[float, float]:
 
 def ablation_table(table: ErrorTable, variants: list[Variant], n_boot: int = 1000, seed: int = 0) -> dict:
     """{"objects", "n_boot", "rows": {variant: {column: {ap, lo, hi, diff, diff_lo, diff_hi},
-    ROTATION: {median, lo, hi, diff, diff_lo, diff_hi}}}}; differences are against the full row of
-    the same seed (absent for the full row itself)."""
+    ROTATION: {median, lo, hi, diff, ...}}}}; `diff*`: paired against the full row of the same seed
+    (absent for the full row itself); rows of one idea also get `diff1*`, paired against row 1."""
     trials = sorted({table.trial[i] for i in np.flatnonzero(table.has_gt)}, key=str)
     if not trials:
         raise ValueError("no ground-truth objects in the ablation records")
@@ -93,23 +98,29 @@ def ablation_table(table: ErrorTable, variants: list[Variant], n_boot: int = 100
         boot[v.name] = ap_draws(*arrays, draws)
         errors = rotation_errors(table, f"ablation_{v.name}", trials)
         rot[v.name], rot_boot[v.name] = float(np.median(errors)), np.median(errors[draws], axis=1)
+    def paired(cell: dict, name: str, other: str, c: int | None, prefix: str) -> None:
+        if c is None:
+            delta, draws_delta = rot[name] - rot[other], rot_boot[name] - rot_boot[other]
+        else:
+            delta, draws_delta = float(point[name][c] - point[other][c]), boot[name][:, c] - boot[other][:, c]
+        d_lo, d_hi = interval(draws_delta)
+        cell.update({prefix: float(delta), f"{prefix}_lo": d_lo, f"{prefix}_hi": d_hi})
+
     rows = {}
     for v in variants:
-        full = Variant(FULL_ROW, v.seed).name
+        full, base = Variant(FULL_ROW, v.seed).name, Variant(BASE_ROW, v.seed).name
         cells = {}
-        for c, col in enumerate(COLUMNS):
-            lo, hi = interval(boot[v.name][:, c])
-            cell = {"ap": float(point[v.name][c]), "lo": lo, "hi": hi}
+        for c, col in enumerate((*COLUMNS, ROTATION)):
+            index = None if col == ROTATION else c
+            values = rot_boot[v.name] if index is None else boot[v.name][:, c]
+            lo, hi = interval(values)
+            cell = {"median" if index is None else "ap": rot[v.name] if index is None else float(point[v.name][c]),
+                    "lo": lo, "hi": hi}
             if v.row != FULL_ROW and full in boot:
-                d_lo, d_hi = interval(boot[v.name][:, c] - boot[full][:, c])
-                cell.update(diff=float(point[v.name][c] - point[full][c]), diff_lo=d_lo, diff_hi=d_hi)
+                paired(cell, v.name, full, index, "diff")
+            if v.row in SINGLE_ROWS and base in boot:
+                paired(cell, v.name, base, index, "diff1")
             cells[col] = cell
-        lo, hi = interval(rot_boot[v.name])
-        cell = {"median": rot[v.name], "lo": lo, "hi": hi}
-        if v.row != FULL_ROW and full in rot_boot:
-            d_lo, d_hi = interval(rot_boot[v.name] - rot_boot[full])
-            cell.update(diff=rot[v.name] - rot[full], diff_lo=d_lo, diff_hi=d_hi)
-        cells[ROTATION] = cell
         rows[v.name] = cells
     return {"objects": len(trials), "n_boot": n_boot, "columns": list(COLUMNS), "rows": rows}
 
@@ -126,8 +137,8 @@ def spread(result: dict, variants: list[Variant]) -> dict:
             for row, names in by_row.items() if len(names) > 1}
 
 
-def _diff(cell: dict) -> str:
-    return f"{cell['diff']:+.1f} [{cell['diff_lo']:+.1f}, {cell['diff_hi']:+.1f}]" if "diff" in cell else "–"
+def _diff(cell: dict, key: str = "diff") -> str:
+    return f"{cell[key]:+.1f} [{cell[f'{key}_lo']:+.1f}, {cell[f'{key}_hi']:+.1f}]" if key in cell else "–"
 
 
 def markdown(result: dict, variants: list[Variant], budget: dict) -> str:
@@ -153,6 +164,13 @@ def markdown(result: dict, variants: list[Variant], budget: dict) -> str:
         x = cells[ROTATION]
         parts.append(f"{x['median']:.1f} [{x['lo']:.1f}, {x['hi']:.1f}] | {_diff(x)}")
         lines.append(f"| {v.name} | " + " | ".join(mark(s) for s in ROWS[v.row]) + " | " + " | ".join(parts) + " |")
+    singles = [v for v in variants if "diff1" in result["rows"][v.name]["10deg5cm"]]
+    if singles:
+        lines += ["", "Each idea alone against row 1 of the same seed (paired difference [95 % interval]):", "",
+                  "| variant | " + " | ".join(COLUMNS) + " | rot° |", "|---|" + "---:|" * (len(COLUMNS) + 1)]
+        for v in singles:
+            cells = result["rows"][v.name]
+            lines.append(f"| {v.name} | " + " | ".join(_diff(cells[col], "diff1") for col in (*COLUMNS, ROTATION)) + " |")
     runs = result.get("spread", {})
     if runs:
         lines += ["", "Run-to-run spread (range over seeds): " + "; ".join(

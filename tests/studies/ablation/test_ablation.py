@@ -11,7 +11,7 @@ from eval.pose_errors import evaluate
 from eval.records import make_record, read_records
 from studies.ablation import __main__ as ablation, training, variants
 from studies.ablation.evaluation import EVAL_FILE, RECORDS_FILE, evaluate_variant, evaluation_key, is_evaluated
-from studies.ablation.table import COLUMNS, ROTATION, ablation_table, write_table
+from studies.ablation.table import COLUMNS, ROTATION, ablation_table, markdown, write_table
 from studies.ablation.variants import ROWS, Variant, plan
 from tests.perception.stereopose.conftest import TINY
 from tests.perception.stereopose.synthetic_shards import write_shard_dir
@@ -84,6 +84,20 @@ def test_the_table_is_paired_and_its_intervals_cover_the_estimate(tmp_path):
     assert {p.name for p in written} == {"ablation.json", "ablation.md", "ablation.png"}
     assert "| row1_seed0 | – | – | – |" in (tmp_path / "ablation.md").read_text()
     assert json.loads((tmp_path / "ablation.json").read_text())["partial"] is False
+
+
+def test_each_idea_alone_is_paired_against_row_1():
+    rng = np.random.default_rng(1)
+    base = rng.uniform(0, 20, 40)
+    rows = [Variant(1, 0), Variant(2, 0), Variant(8, 0)]
+    table = evaluate(_records({"row1_seed0": list(base + 5), "row2_seed0": list(base), "row8_seed0": list(base)}))
+    result = ablation_table(table, rows, n_boot=200)
+    better = result["rows"]["row2_seed0"]
+    assert better["10deg5cm"]["diff1"] > 0 and better["10deg5cm"]["diff1_lo"] > 0
+    assert better[ROTATION]["diff1"] == pytest.approx(-5.0, abs=1e-6)
+    assert "diff1" not in result["rows"]["row1_seed0"]["10deg5cm"] and "diff1" not in result["rows"]["row8_seed0"][ROTATION]
+    text = markdown({**result, "missing": []}, rows, {"steps": 3, "batch_size": 4, "data": "d", "config": "cpu", "threads": 1})
+    assert "Each idea alone against row 1" in text and "| row2_seed0 | +0.0 [" in text
 
 
 def test_a_missed_object_counts_as_the_worst_rotation_error():
