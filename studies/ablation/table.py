@@ -4,10 +4,10 @@ for the rows of one idea, 2-4, against row 1).
 Every variant is scored on the same objects (one benchmark run), so one bootstrap draw of the
 objects (with replacement, `n_boot` times) is applied to all rows at once: a row's interval is
 the 2.5-97.5 % percentile span of its AP over the draws, and its differences against the full
-model and against row 1 are taken draw by draw (paired). Protocol `all` (every ground truth counts). The records
-may come from one run per variant: the pairing needs the same ground-truth objects (scene, slot)
-in every variant's records, which the same scenes and seeds give, and is refused otherwise. A
-table of some rows only is written marked partial, naming the missing ones.
+model and against row 1 are taken draw by draw (paired). Protocol `all` (every ground truth
+counts). The records may come from one run per variant: the pairing needs the same ground-truth
+objects (scene, slot) in every variant's records, which the same scenes and seeds give, and is
+refused otherwise. A table of some rows only is written marked partial, naming the missing ones.
 """
 from __future__ import annotations
 
@@ -91,35 +91,27 @@ def ablation_table(table: ErrorTable, variants: list[Variant], n_boot: int = 100
     rng = np.random.default_rng(seed)
     draws = rng.integers(0, len(trials), size=(n_boot, len(trials)))
     identity = np.arange(len(trials))[None]
-    point, boot, rot, rot_boot = {}, {}, {}, {}
+    point: dict[str, dict[str, float]] = {}      # variant -> column -> value
+    boot: dict[str, dict[str, np.ndarray]] = {}  # variant -> column -> (n_boot,) values over the draws
     for v in variants:
         arrays = aligned_arrays(table, f"ablation_{v.name}", trials)
-        point[v.name] = ap_draws(*arrays, identity)[0]
-        boot[v.name] = ap_draws(*arrays, draws)
+        ap, ap_boot = ap_draws(*arrays, identity)[0], ap_draws(*arrays, draws)
         errors = rotation_errors(table, f"ablation_{v.name}", trials)
-        rot[v.name], rot_boot[v.name] = float(np.median(errors)), np.median(errors[draws], axis=1)
-    def paired(cell: dict, name: str, other: str, c: int | None, prefix: str) -> None:
-        if c is None:
-            delta, draws_delta = rot[name] - rot[other], rot_boot[name] - rot_boot[other]
-        else:
-            delta, draws_delta = float(point[name][c] - point[other][c]), boot[name][:, c] - boot[other][:, c]
-        d_lo, d_hi = interval(draws_delta)
-        cell.update({prefix: float(delta), f"{prefix}_lo": d_lo, f"{prefix}_hi": d_hi})
-
+        point[v.name] = {**{col: float(ap[c]) for c, col in enumerate(COLUMNS)}, ROTATION: float(np.median(errors))}
+        boot[v.name] = {**{col: ap_boot[:, c] for c, col in enumerate(COLUMNS)},
+                        ROTATION: np.median(errors[draws], axis=1)}
     rows = {}
     for v in variants:
-        full, base = Variant(FULL_ROW, v.seed).name, Variant(BASE_ROW, v.seed).name
+        against = (("diff", Variant(FULL_ROW, v.seed).name, v.row != FULL_ROW),
+                   ("diff1", Variant(BASE_ROW, v.seed).name, v.row in SINGLE_ROWS))
         cells = {}
-        for c, col in enumerate((*COLUMNS, ROTATION)):
-            index = None if col == ROTATION else c
-            values = rot_boot[v.name] if index is None else boot[v.name][:, c]
-            lo, hi = interval(values)
-            cell = {"median" if index is None else "ap": rot[v.name] if index is None else float(point[v.name][c]),
-                    "lo": lo, "hi": hi}
-            if v.row != FULL_ROW and full in boot:
-                paired(cell, v.name, full, index, "diff")
-            if v.row in SINGLE_ROWS and base in boot:
-                paired(cell, v.name, base, index, "diff1")
+        for col in (*COLUMNS, ROTATION):
+            lo, hi = interval(boot[v.name][col])
+            cell = {"median" if col == ROTATION else "ap": point[v.name][col], "lo": lo, "hi": hi}
+            for prefix, other, applies in against:
+                if applies and other in boot:
+                    d_lo, d_hi = interval(boot[v.name][col] - boot[other][col])
+                    cell.update({prefix: point[v.name][col] - point[other][col], f"{prefix}_lo": d_lo, f"{prefix}_hi": d_hi})
             cells[col] = cell
         rows[v.name] = cells
     return {"objects": len(trials), "n_boot": n_boot, "columns": list(COLUMNS), "rows": rows}
