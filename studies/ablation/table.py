@@ -134,7 +134,8 @@ def _diff(cell: dict, key: str = "diff") -> str:
 
 
 def markdown(result: dict, variants: list[Variant], budget: dict) -> str:
-    """The table beside the paper's: AP [95 % interval], and the paired difference to row 8."""
+    """The table beside the paper's: AP [95 % interval] and the paired difference to row 8 per cell,
+    the median rotation error, and the single-idea rows paired against row 1."""
     mark = lambda on: "✓" if on else "–"  # noqa: E731
     missing = result.get("missing", [])
     partial = [f"**Partial**: {len(missing)} variant(s) not evaluated yet: {', '.join(missing)}.", ""] if missing else []
