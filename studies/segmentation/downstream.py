@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from common.atomic import atomic_write_text
+from eval.ap import POSE_COLUMNS, within
 from eval.pose_errors import evaluate
 from eval.records import read_records
 from eval.score import split_mislabelled
@@ -56,10 +57,11 @@ def per_object(records: list[dict]) -> dict[str, dict[tuple, tuple[bool, int]]]:
     """estimator -> {(scene, object): (within 10° / 5 cm, grasp 1 / 0 / -1)} over ground-truth records;
     an estimate under another category than the object's is a miss, as the scorer counts it."""
     table = evaluate(split_mislabelled(records))
-    within = (table.rot_err <= 10.0) & (table.trans_err <= 5.0)  # NaN (no prediction) compares False
+    deg, cm = POSE_COLUMNS["10deg5cm"]
+    inside = within(table.rot_err, deg) & within(table.trans_err, cm)  # the scorer's test; NaN (no prediction): False
     out: dict[str, dict[tuple, tuple[bool, int]]] = {}
     for i in np.flatnonzero(table.has_gt):
-        out.setdefault(str(table.estimator[i]), {})[tuple(table.trial[i])] = (bool(within[i]), int(table.grasp[i]))
+        out.setdefault(str(table.estimator[i]), {})[tuple(table.trial[i])] = (bool(inside[i]), int(table.grasp[i]))
     return out
 
 
