@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from physics.transforms import quats_from_rotations
 from physics.world import PhysicsWorld
 from grasping.action import in_workspace, parse_action
 from grasping.config import ExecutionConfig, GripperConfig, Workspace
@@ -196,8 +197,9 @@ class _Attempt:
         return None
 
     def _follow(self, targets: list[np.ndarray]) -> None:
-        for T in targets:
-            self.gripper.set_target(T)
+        quats = quats_from_rotations(np.stack([T[:3, :3] for T in targets]))  # one call, not one per step
+        for T, quat in zip(targets, quats):
+            self.gripper.set_target(T, quat)
             self._step()
 
     def lift(self, T_grasp: np.ndarray) -> None:

@@ -67,23 +67,30 @@ class Gripper:
         pos, quat = p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
         return pose_from_pos_quat(pos, quat)
 
-    def set_target(self, T_world_tcp: np.ndarray) -> None:
-        """Move the pose constraint's target; the body follows when the simulation steps."""
-        T = np.asarray(T_world_tcp, float)
-        if self._last_rotation is not None and np.array_equal(T[:3, :3], self._last_rotation[0]):
-            pos, quat = T[:3, 3], self._last_rotation[1]          # e.g. the lift: only the position moves
-        else:
-            pos, quat = pos_quat_from_pose(T)
-            self._last_rotation = (T[:3, :3].copy(), quat)
+    def set_target(self, T_world_tcp: np.ndarray, quat: np.ndarray | None = None) -> None:
+        """Move the pose constraint's target; the body follows when the simulation steps. `quat`
+        (x y z w, w >= 0), when given, is the target rotation's quaternion, computed beforehand."""
+        pos, quat = self._pos_quat(T_world_tcp, quat)
         p.changeConstraint(self.pose_constraint, jointChildPivot=pos.tolist(), jointChildFrameOrientation=quat.tolist(),
                            maxForce=self.config.pose_max_force, physicsClientId=self.client)
 
     def teleport(self, T_world_tcp: np.ndarray) -> None:
         """Put the gripper (and its constraint target) at a pose instantly, at rest."""
-        pos, quat = pos_quat_from_pose(T_world_tcp)
+        pos, quat = self._pos_quat(T_world_tcp)
         p.resetBasePositionAndOrientation(self.body, pos.tolist(), quat.tolist(), physicsClientId=self.client)
         p.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
-        self.set_target(T_world_tcp)
+        self.set_target(T_world_tcp, quat)
+
+    def _pos_quat(self, T_world_tcp: np.ndarray, quat: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(position, quaternion) of a TCP pose; the quaternion is `quat` when given, else the last
+        one when the rotation has not changed (the approach and the lift move the position only)."""
+        T = np.asarray(T_world_tcp, float)
+        if quat is None and self._last_rotation is not None and np.array_equal(T[:3, :3], self._last_rotation[0]):
+            return T[:3, 3], self._last_rotation[1]
+        if quat is None:
+            quat = pos_quat_from_pose(T)[1]
+        self._last_rotation = (T[:3, :3].copy(), np.asarray(quat, float))
+        return T[:3, 3], self._last_rotation[1]
 
     # --------------------------------------------------------------- fingers
     def width(self) -> float:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from physics.transforms import rotation_about
+from physics.transforms import rotations_about
 from grasping.config import ShakeConfig
 
 WORLD_UP = np.array([0.0, 0.0, 1.0])
@@ -34,13 +34,15 @@ def shake_targets(T_start: np.ndarray, shake: ShakeConfig, dt: float) -> list[np
     duration = shake.cycles / shake.frequency
     n = max(1, int(round(duration / dt)))
     sway = sway_direction(T_start)
-    axis = T_start[:3, 0]
-    targets = []
+    waves = []
     for k in range(1, n + 1):
         t = k * dt
-        wave = np.sin(2 * np.pi * shake.frequency * t) * np.sin(np.pi * t / duration)
+        waves.append(np.sin(2 * np.pi * shake.frequency * t) * np.sin(np.pi * t / duration))
+    twists = rotations_about(T_start[:3, 0], np.deg2rad(shake.twist_deg) * np.array(waves))
+    targets = []
+    for wave, twist in zip(waves, twists):
         T = np.array(T_start, float)
-        T[:3, :3] = rotation_about(axis, np.deg2rad(shake.twist_deg) * wave) @ T_start[:3, :3]
+        T[:3, :3] = twist @ T_start[:3, :3]
         T[:3, 3] += shake.amplitude * wave * sway
         targets.append(T)
     return targets
