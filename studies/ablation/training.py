@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Callable
 
 from common.atomic import atomic_write_text
+from common.children import Children
 from assets.cache import cache_dir
 from perception.stereopose.config import check_categories
 from perception.stereopose.shards import read_manifest
@@ -91,14 +92,16 @@ def is_finished(directory: Path) -> bool:
         return False
 
 
-def train_variant(budget: Budget, variant: Variant, out: Path, log: Path) -> Path:
-    """Train (or resume) one variant; copy its records to `out/<variant>/`; returns the run dir."""
+def train_variant(budget: Budget, variant: Variant, out: Path, log: Path, children: Children | None = None) -> Path:
+    """Train (or resume) one variant, its training process one of `children`; copy its records to
+    `out/<variant>/`; returns the run dir."""
     run = run_dir(budget, variant)
     if not is_finished(run):
         resume = (run / "resume" / "state.pt").exists()
         log.parent.mkdir(parents=True, exist_ok=True)
         with open(log, "a") as stream:
-            code = subprocess.run(command(budget, variant, run, resume), stdout=stream, stderr=subprocess.STDOUT).returncode
+            code = (children or Children()).run(command(budget, variant, run, resume), stdout=stream,
+                                                stderr=subprocess.STDOUT)
         if code != 0 or not is_finished(run):
             raise RuntimeError(f"ablation variant {variant.name} did not finish (exit {code}); see {log}")
     kept = out / variant.name
@@ -115,14 +118,17 @@ def train_each(budget: Budget, variants: list[Variant], out: Path, parallel: int
                then: Callable[[Variant, Path], None]) -> list[str]:
     """Train (or resume) every variant, `parallel` at a time; as each finishes, call
     then(variant, run dir) in this thread (one call at a time) while the others go on training.
-    Returns one line per variant whose training or `then` failed; the others are done."""
+    Returns one line per variant whose training or `then` failed; the others are done. Stopped
+    (Ctrl-C, SIGTERM), it stops the training processes and starts no more (they resume later)."""
     failures: list[str] = []
     if not variants:
         return failures
     print(f"ablation: training {len(variants)} variants ({', '.join(v.name for v in variants)}), {parallel} at a "
           f"time, {budget.steps} steps x {budget.batch_size}", flush=True)
-    with ThreadPoolExecutor(max_workers=max(1, parallel)) as pool:
-        futures = {pool.submit(train_variant, budget, v, out, out / "logs" / f"{v.name}.log"): v for v in variants}
+    children = Children()
+    with ThreadPoolExecutor(max_workers=max(1, parallel)) as pool, children.stopped_on_exit():
+        futures = {pool.submit(train_variant, budget, v, out, out / "logs" / f"{v.name}.log", children): v
+                   for v in variants}
         for future in as_completed(futures):
             variant = futures[future]
             try:

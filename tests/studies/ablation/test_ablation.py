@@ -196,12 +196,12 @@ def test_each_variant_is_evaluated_when_trained_and_kept_without_its_weights(tmp
     key = evaluation_key(budget.key(), 3, 0)
     out = tmp_path / "out"
     calls = []
-    real = training.subprocess.run
-    def counting_run(cmd, **kw):  # the module is global: count the training commands alone
+    real = training.Children.run
+    def counting_run(self, cmd, **kw):  # count the training commands
         if "perception.stereopose.train" in cmd:
             calls.append(cmd)
-        return real(cmd, **kw)
-    monkeypatch.setattr(training.subprocess, "run", counting_run)
+        return real(self, cmd, **kw)
+    monkeypatch.setattr(training.Children, "run", counting_run)
     small = dict(image_size=(160, 120), spp=2, depth_sensor="heuristic", num_objects=(1, 2), min_visible_pixels=20)
     evaluated = []
 
