@@ -79,7 +79,9 @@ def interval(values: np.ndarray) -> tuple[float, float]:
 def ablation_table(table: ErrorTable, variants: list[Variant], n_boot: int = 1000, seed: int = 0) -> dict:
     """{"objects", "n_boot", "rows": {variant: {column: {ap, lo, hi, diff, diff_lo, diff_hi},
     ROTATION: {median, lo, hi, diff, ...}}}}; `diff*`: paired against the full row of the same seed
-    (absent for the full row itself); rows of one idea also get `diff1*`, paired against row 1."""
+    (absent for the full row itself); rows of one idea also get `diff1*`, paired against row 1; a
+    row's later seeds get `diff_seed*`, paired against the same row from its first seed (the
+    run-to-run spread, on the same objects)."""
     trials = sorted({table.trial[i] for i in np.flatnonzero(table.has_gt)}, key=str)
     if not trials:
         raise ValueError("no ground-truth objects in the ablation records")
@@ -100,10 +102,12 @@ def ablation_table(table: ErrorTable, variants: list[Variant], n_boot: int = 100
         point[v.name] = {**{col: float(ap[c]) for c, col in enumerate(COLUMNS)}, ROTATION: float(np.median(errors))}
         boot[v.name] = {**{col: ap_boot[:, c] for c, col in enumerate(COLUMNS)},
                         ROTATION: np.median(errors[draws], axis=1)}
+    first_seed = {row: min(v.seed for v in variants if v.row == row) for row in {v.row for v in variants}}
     rows = {}
     for v in variants:
         against = (("diff", Variant(FULL_ROW, v.seed).name, v.row != FULL_ROW),
-                   ("diff1", Variant(BASE_ROW, v.seed).name, v.row in SINGLE_ROWS))
+                   ("diff1", Variant(BASE_ROW, v.seed).name, v.row in SINGLE_ROWS),
+                   ("diff_seed", Variant(v.row, first_seed[v.row]).name, v.seed != first_seed[v.row]))
         cells = {}
         for col in (*COLUMNS, ROTATION):
             lo, hi = interval(boot[v.name][col])
@@ -168,6 +172,14 @@ def markdown(result: dict, variants: list[Variant], budget: dict) -> str:
     if runs:
         lines += ["", "Run-to-run spread (range over seeds): " + "; ".join(
             f"row {row}: " + ", ".join(f"{c} {d:.1f}" for c, d in cols.items()) for row, cols in runs.items())]
+    reseeded = [v for v in variants if "diff_seed" in result["rows"][v.name]["10deg5cm"]]
+    if reseeded:
+        lines += ["", "The same row from another seed, paired against its first seed (difference [95 % interval]):", "",
+                  "| variant | " + " | ".join(COLUMNS) + " | rot° |", "|---|" + "---:|" * (len(COLUMNS) + 1)]
+        for v in reseeded:
+            cells = result["rows"][v.name]
+            lines.append(f"| {v.name} | " + " | ".join(_diff(cells[col], "diff_seed") for col in (*COLUMNS, ROTATION))
+                         + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -100,6 +100,23 @@ def test_each_idea_alone_is_paired_against_row_1():
     assert "Each idea alone against row 1" in text and "| row2_seed0 | +0.0 [" in text
 
 
+def test_a_second_seed_is_paired_against_the_same_row_of_the_first_seed():
+    rng = np.random.default_rng(2)
+    base = rng.uniform(0, 20, 40)
+    rows = [Variant(1, 0), Variant(8, 0), Variant(1, 1), Variant(8, 1)]
+    table = evaluate(_records({"row1_seed0": list(base + 5), "row8_seed0": list(base),
+                               "row1_seed1": list(base + 5), "row8_seed1": list(base + 3)}))
+    result = ablation_table(table, rows, n_boot=200)
+    again, full_again = result["rows"]["row1_seed1"], result["rows"]["row8_seed1"]
+    assert again[ROTATION]["diff_seed"] == pytest.approx(0.0, abs=1e-6) and again["10deg5cm"]["diff_seed"] == 0
+    assert full_again[ROTATION]["diff_seed"] == pytest.approx(3.0, abs=1e-6)
+    assert full_again[ROTATION]["diff_seed_lo"] == pytest.approx(3.0, abs=1e-6)
+    assert again[ROTATION]["diff"] == pytest.approx(2.0, abs=1e-6)  # against row 8 of its own seed
+    assert all("diff_seed" not in result["rows"][n]["3D25"] for n in ("row1_seed0", "row8_seed0"))
+    text = markdown({**result, "missing": []}, rows, {"steps": 3, "batch_size": 4, "data": "d", "config": "cpu", "threads": 1})
+    assert "paired against its first seed" in text and "| row8_seed1 |" in text
+
+
 def test_a_missed_object_counts_as_the_worst_rotation_error():
     records = _records({"row1_seed0": [1.0, 2.0, 3.0], "row8_seed0": [1.0, 2.0, 3.0]})
     for record in records:
@@ -231,3 +248,19 @@ def test_each_variant_is_evaluated_when_trained_and_kept_without_its_weights(tmp
     assert ablation.main(argv) == 0 and len(calls) == 2
     table = json.loads((out / "ablation.json").read_text())
     assert table["partial"] is False and set(table["rows"]) == {"row1_seed0", "row8_seed0"}
+
+
+def test_the_short_tables_show_every_row_and_mark_the_missing_ones():
+    from studies.ablation.summary import readme_table, results_table
+    rng = np.random.default_rng(3)
+    base = rng.uniform(0, 20, 30)
+    rows = [Variant(1, 0), Variant(8, 0), Variant(1, 1)]
+    result = ablation_table(evaluate(_records({"row1_seed0": list(base + 5), "row8_seed0": list(base),
+                                               "row1_seed1": list(base + 4)})), rows, n_boot=50)
+    readme = readme_table(result).splitlines()
+    assert readme[0].startswith("| row (ideas) | 1 (none) | 2 (A) |") and readme[0].endswith("8 (ABC) |")
+    assert readme[4].split(" | ")[1:3] == [f"{result['rows']['row1_seed0']['10deg5cm']['ap']:.1f}", "–"]
+    assert readme[5] == "| 10°5cm paper | 16.8 | 19.8 | 18.7 | 21.3 | 26.8 | 21.6 | 21.1 | 34.4 |"
+    lines = results_table(result).splitlines()
+    assert len(lines) == 2 + 8 + 1 and lines[-1].startswith("| 1, seed 1 | – | – | – |")
+    assert lines[3].startswith("| 2 | ✓ | – | – | – (93.3) |")
