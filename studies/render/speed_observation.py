@@ -21,12 +21,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from eval.bench.environment import cpu_model
 
 STAGES = ("load", "rgb_left", "rgb_right", "denoise", "gt_maps", "ir_render", "ir_matching", "physics_reset")
 
@@ -105,16 +106,6 @@ def with_other(row: dict) -> dict:
 def medians(rows: list[dict]) -> dict:
     keys = [k for k in (*STAGES, "total", "other", "total_cpu", "load_1min") if all(k in r for r in rows)]
     return {k: float(np.median([r[k] for r in rows])) for k in keys}
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def run(arms: list[tuple[str, str, dict]], seeds: list[int], warmup_seed: int) -> dict:
