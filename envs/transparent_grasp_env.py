@@ -91,6 +91,8 @@ class TransparentGraspEnv(gym.Env):
     NOCS maps in `info`), `render_backend` ("auto", "cuda", "llvm", "scalar"), `baseline` (m),
     `max_objects` (K_max), `mask_noise_px`, `render_mode` ("rgb_array": the left image), `denoise`
     (bool, default True: the RGB views are denoised with Intel Open Image Denoise; IR stays raw),
+    `denoise_quality` (OIDN's mode: "high", the default and what the shipped checkpoints saw,
+    "balanced" or "fast", about half the denoiser's time; `envs.mitsuba_scene.RenderConfig`),
     `masks` ("gt", the default: the renderer's masks and true categories; "learned": the trained
     segmenter's, which takes `mask_noise_px` = 0).
     Every argument is checked when the env is built; a bad one is a ValueError naming it and its
@@ -124,7 +126,7 @@ class TransparentGraspEnv(gym.Env):
                  depth_sensor: str = "active_stereo", ground_truth_maps: bool = False,
                  render_backend: str = "auto", baseline: float = 0.12, max_objects: int = 6,
                  mask_noise_px: int = 0, render_mode: str | None = None, denoise: bool = True,
-                 masks: str = "gt"):
+                 masks: str = "gt", denoise_quality: str = "high"):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"unsupported render_mode {render_mode!r}; only 'rgb_array'")
         if render_backend not in RENDER_BACKENDS:
@@ -142,7 +144,7 @@ class TransparentGraspEnv(gym.Env):
         self.mask_noise_px = args.mask_noise_px
         self.max_objects = max_objects
         self.renderer = StereoRenderer(RenderConfig(width=width, height=height, spp=int(spp), max_objects=max_objects,
-                                                    denoise=denoise),
+                                                    denoise=denoise, denoise_quality=denoise_quality),
                                        sensor=check_sensor(depth_sensor),
                                        backend=None if render_backend == "auto" else render_backend)
         self.world = PhysicsWorld()

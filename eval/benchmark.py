@@ -32,6 +32,7 @@ from tqdm import tqdm
 from assets.warm_cache import instances, warm
 from common.atomic import atomic_write_text
 from envs.env_arguments import MASK_SOURCES
+from envs.mitsuba_scene import DENOISE_QUALITIES
 from envs.segmenter.checkpoint import load_segmenter_net
 from envs.segmenter.segmenter import DEFAULT_CHECKPOINT
 from eval.bench.config import DEFAULT_ESTIMATORS, BenchmarkConfig, scene_count, scene_id
@@ -225,6 +226,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--spp", type=int, default=None)
     parser.add_argument("--denoise", action=argparse.BooleanOptionalAction, default=BenchmarkConfig.denoise,
                         help="denoise the RGB views (OIDN); --no-denoise renders as the shipped checkpoints were trained")
+    parser.add_argument("--denoise-quality", default=BenchmarkConfig.denoise_quality, choices=DENOISE_QUALITIES,
+                        help="OIDN's mode; 'fast' halves the denoiser's time (the checkpoints saw 'high')")
     parser.add_argument("--sensor", default="active_stereo", choices=("active_stereo", "heuristic", "none"))
     parser.add_argument("--masks", default=BenchmarkConfig.masks, choices=MASK_SOURCES,
                         help="the estimators' masks and categories: gt (the renderer's) or learned (the trained "
@@ -258,7 +261,7 @@ def main(argv: list[str] | None = None) -> int:
                       num_objects=tuple(args.num_objects), image_size=tuple(args.image_size),
                       depth_sensor=args.sensor, grasp=not args.no_grasp, min_visible_pixels=args.min_pixels,
                       qualitative=args.qualitative, estimate_timeout_s=args.estimate_timeout or None,
-                      denoise=args.denoise, masks=args.masks)
+                      denoise=args.denoise, denoise_quality=args.denoise_quality, masks=args.masks)
         if args.categories:
             fields["categories"] = tuple(args.categories)
         if args.spp is not None:

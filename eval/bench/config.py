@@ -8,7 +8,7 @@ import numpy as np
 
 from assets import CATEGORIES
 from envs.env_arguments import check_env_arguments, flag, integer, mask_source, real
-from envs.mitsuba_scene import RenderConfig
+from envs.mitsuba_scene import DENOISE_QUALITIES, RenderConfig
 from envs.sensors import check_sensor
 from eval.bench.environment import ENVIRONMENT_KEYS
 
@@ -36,6 +36,8 @@ class BenchmarkConfig:
     spp: int = RenderConfig.spp
     denoise: bool = RenderConfig.denoise
     """Denoise the RGB views with Intel Open Image Denoise (the env's `denoise`)."""
+    denoise_quality: str = RenderConfig.denoise_quality
+    """OIDN's mode (the env's `denoise_quality`): "high" (what the checkpoints saw), "balanced", "fast"."""
     depth_sensor: str = "active_stereo"
     min_visible_pixels: int = 100
     """Objects with fewer first-hit pixels in either view are left out of the evaluation."""
@@ -64,6 +66,8 @@ class BenchmarkConfig:
         check_env_arguments(self.categories, self.split, self.num_objects, self.image_size, None, 0.12, 6, 0)
         integer("spp", self.spp, 1)
         flag("denoise", self.denoise)
+        if self.denoise_quality not in DENOISE_QUALITIES:
+            raise ValueError(f"denoise_quality must be one of {DENOISE_QUALITIES}, got {self.denoise_quality!r}")
         check_sensor(self.depth_sensor)
         integer("scenes", self.scenes, 1)
         if self.objects is not None:
@@ -86,11 +90,13 @@ class BenchmarkConfig:
                 raise ValueError("a recorded dataset is pose only: grasp must be False (--no-grasp)")
 
     def env_kwargs(self, ground_truth_maps: bool) -> dict:
-        """The env's arguments; `masks` only when learned (the env's default otherwise), so scene
-        caches keyed by these arguments stay valid for runs on the renderer's masks."""
+        """The env's arguments; `masks` only when learned and `denoise_quality` only when not the
+        env's default, so scene caches keyed by these arguments stay valid for default runs."""
         kwargs = {"categories": list(self.categories), "split": self.split, "num_objects": list(self.num_objects),
                   "image_size": list(self.image_size), "spp": self.spp, "depth_sensor": self.depth_sensor,
                   "ground_truth_maps": ground_truth_maps, "denoise": self.denoise}
+        if self.denoise_quality != RenderConfig.denoise_quality:
+            kwargs["denoise_quality"] = self.denoise_quality
         return kwargs if self.masks == "gt" else {**kwargs, "masks": self.masks}
 
     def to_json(self) -> str:

@@ -35,6 +35,11 @@ def test_env_refuses_bad_denoise_and_spp_before_rendering():
         TransparentGraspEnv(image_size=(64, 48), denoise="no")
     with pytest.raises(ValueError, match="spp"):
         TransparentGraspEnv(image_size=(64, 48), spp=0)
+    with pytest.raises(ValueError, match="denoise_quality must be one of"):
+        TransparentGraspEnv(image_size=(64, 48), denoise_quality="medium")
+    env = TransparentGraspEnv(image_size=(64, 48), depth_sensor="none", denoise_quality="fast")
+    assert env.renderer.config.denoise_quality == "fast"
+    env.close()
 
 
 @pytest.fixture(scope="module")

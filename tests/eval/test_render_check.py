@@ -15,6 +15,20 @@ def test_run_settings_follow_the_benchmark_config():
     assert s["spp"] == 16 and s["denoise"] is False and s["image_size"] == [320, 240]
 
 
+def test_a_faster_denoiser_is_a_rendering_of_its_own_passed_to_the_env_and_warned_about(capsys):
+    import pytest
+
+    fast = BenchmarkConfig(estimators=("keypose",), denoise_quality="fast")
+    assert run_render_settings(fast)["denoise_quality"] == "fast"
+    assert fast.env_kwargs(ground_truth_maps=False)["denoise_quality"] == "fast"
+    assert "denoise_quality" not in BenchmarkConfig().env_kwargs(ground_truth_maps=False)  # scene caches stay valid
+    check_estimators(fast)
+    (line,) = [l for l in capsys.readouterr().err.splitlines() if l.startswith("warning")]
+    assert "denoise_quality=high" in line and "denoise_quality=fast" in line
+    with pytest.raises(ValueError, match="denoise_quality must be one of"):
+        BenchmarkConfig(denoise_quality="medium")
+
+
 def test_keypose_on_another_rendering_warns_once_naming_both_settings(capsys):
     trained = read_render_settings(KEYPOSE_CHECKPOINT)
     spp, denoise = 2 * trained["spp"] + 1, not trained["denoise"]
