@@ -161,26 +161,27 @@ def markdown(result: dict, variants: list[Variant], budget: dict) -> str:
         x = cells[ROTATION]
         parts.append(f"{x['median']:.1f} [{x['lo']:.1f}, {x['hi']:.1f}] | {_diff(x)}")
         lines.append(f"| {v.name} | " + " | ".join(mark(s) for s in ROWS[v.row]) + " | " + " | ".join(parts) + " |")
-    singles = [v for v in variants if "diff1" in result["rows"][v.name]["10deg5cm"]]
-    if singles:
-        lines += ["", "Each idea alone against row 1 of the same seed (paired difference [95 % interval]):", "",
-                  "| variant | " + " | ".join(COLUMNS) + " | rot° |", "|---|" + "---:|" * (len(COLUMNS) + 1)]
-        for v in singles:
-            cells = result["rows"][v.name]
-            lines.append(f"| {v.name} | " + " | ".join(_diff(cells[col], "diff1") for col in (*COLUMNS, ROTATION)) + " |")
+    lines += _paired_section(result, variants, "diff1", "Each idea alone against row 1 of the same seed")
     runs = result.get("spread", {})
     if runs:
         lines += ["", "Run-to-run spread (range over seeds): " + "; ".join(
             f"row {row}: " + ", ".join(f"{c} {d:.1f}" for c, d in cols.items()) for row, cols in runs.items())]
-    reseeded = [v for v in variants if "diff_seed" in result["rows"][v.name]["10deg5cm"]]
-    if reseeded:
-        lines += ["", "The same row from another seed, paired against its first seed (difference [95 % interval]):", "",
-                  "| variant | " + " | ".join(COLUMNS) + " | rot° |", "|---|" + "---:|" * (len(COLUMNS) + 1)]
-        for v in reseeded:
-            cells = result["rows"][v.name]
-            lines.append(f"| {v.name} | " + " | ".join(_diff(cells[col], "diff_seed") for col in (*COLUMNS, ROTATION))
-                         + " |")
+    lines += _paired_section(result, variants, "diff_seed", "The same row from another seed, paired against its "
+                             "first seed")
     return "\n".join(lines) + "\n"
+
+
+def _paired_section(result: dict, variants: list[Variant], key: str, title: str) -> list[str]:
+    """A table of the `key` paired differences of the variants that have them (none: no lines)."""
+    having = [v for v in variants if key in result["rows"][v.name]["10deg5cm"]]
+    if not having:
+        return []
+    lines = ["", f"{title} (paired difference [95 % interval]):", "",
+             "| variant | " + " | ".join(COLUMNS) + " | rot° |", "|---|" + "---:|" * (len(COLUMNS) + 1)]
+    for v in having:
+        cells = result["rows"][v.name]
+        lines.append(f"| {v.name} | " + " | ".join(_diff(cells[col], key) for col in (*COLUMNS, ROTATION)) + " |")
+    return lines
 
 
 def plot(result: dict, variants: list[Variant], path: Path) -> Path:

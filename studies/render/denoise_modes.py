@@ -24,11 +24,10 @@ import numpy as np
 from common.atomic import atomic_write_text
 from eval.bench.environment import cpu_model
 from envs.denoise import QUALITIES, Denoiser
-from envs.gt_maps import view_truth
 from envs.mitsuba_scene import RenderConfig
-from envs.renderer import StereoRenderer, exposure_gain
+from envs.renderer import StereoRenderer
 from envs.textures import linear_to_srgb8
-from studies.render.render_quality import psnr, reference_view
+from studies.render.render_quality import psnr, scene_reference
 
 
 def mode_quality(specs: list, size: tuple[int, int], reference_spp: int, cache: Path | None) -> list[dict]:
@@ -41,14 +40,9 @@ def mode_quality(specs: list, size: tuple[int, int], reference_spp: int, cache: 
     rows = []
     for n, spec in enumerate(specs):
         T, seed = spec.rig.T_world_left, int(spec.seed) % (2**31)
-        reference_renderer.scene.load(spec)
-        reference_renderer.scene.set_lighting("rgb")
-        reference = reference_view(reference_renderer, T, reference_spp, seed, cache)
-        gain = exposure_gain(reference)
-        ref8 = linear_to_srgb8(reference * gain)
+        gain, ref8, glass = scene_reference(reference_renderer, spec, reference_spp, cache)
         renderer.scene.load(spec)
         renderer.scene.set_lighting("rgb")
-        glass = view_truth(renderer.caster, spec.objects, spec.rig.intrinsics, T, with_back=False).instance_mask > 0
         raw = renderer.scene.render(T, renderer.config.spp, seed)
         for quality, denoiser in denoisers.items():
             img8 = linear_to_srgb8(denoiser(raw) * gain)

@@ -60,6 +60,19 @@ def reference_view(renderer: StereoRenderer, T: np.ndarray, spp: int, seed: int,
     return reference
 
 
+def scene_reference(renderer: StereoRenderer, spec, spp: int, cache: Path | None = None
+                    ) -> tuple[float, np.ndarray, np.ndarray]:
+    """Load `spec` into `renderer` (lit for RGB) and return its left view's reference exposure
+    gain, the reference as the env's 8-bit sRGB (H, W, 3) and the glass pixels (H, W) bool."""
+    T, seed = spec.rig.T_world_left, int(spec.seed) % (2**31)
+    renderer.scene.load(spec)
+    renderer.scene.set_lighting("rgb")
+    reference = reference_view(renderer, T, spp, seed, cache)
+    gain = exposure_gain(reference)
+    glass = view_truth(renderer.caster, spec.objects, spec.rig.intrinsics, T, with_back=False).instance_mask > 0
+    return gain, linear_to_srgb8(reference * gain), glass
+
+
 def raw_view(renderer: StereoRenderer, T: np.ndarray, spp: int, seed: int) -> tuple[np.ndarray, float]:
     start = time.perf_counter()
     image = renderer.scene.render(T, spp, seed)
@@ -93,12 +106,7 @@ def quality_sweep(specs: list, size: tuple[int, int], spp_list: list[int], refer
     rows = []
     for n, spec in enumerate(specs):
         T, seed = spec.rig.T_world_left, int(spec.seed) % (2**31)
-        today.scene.load(spec)
-        today.scene.set_lighting("rgb")
-        reference = reference_view(today, T, reference_spp, seed, cache)
-        gain = exposure_gain(reference)
-        ref8 = linear_to_srgb8(reference * gain)
-        glass = view_truth(today.caster, spec.objects, spec.rig.intrinsics, T, with_back=False).instance_mask > 0
+        gain, ref8, glass = scene_reference(today, spec, reference_spp, cache)
 
         def record(label: str, sampler: str, spp: int, denoise: str, image: np.ndarray, seconds: float) -> None:
             img8 = linear_to_srgb8(image * gain)
