@@ -2,8 +2,9 @@
 
 Records are matched by (scene, object, estimator) (ground-truth records; spurious predictions are
 only counted). Per estimator it reports how many matched records differ at all, how many grasp
-outcomes flip (and the success rates of A and B), how many predictions appear in one file only,
-and, over records where both have a prediction, the differences of the estimated poses:
+outcomes flip (the success rates of A and B, and B − A paired: bootstrap 95 % interval and
+McNemar's p), how many predictions appear in one file only, and, over records where both have a
+prediction, the differences of the estimated poses:
 translation (mm, median and max) and rotation (degrees, the angle of R_Aᵀ R_B, median and max).
 The ground truths' largest translation difference (m) says whether the scenes themselves moved.
 Used to state what moves across machines (docs/benchmark.md §Reproducibility).
@@ -19,6 +20,7 @@ import numpy as np
 
 from common.atomic import atomic_write_text
 from eval.records import read_records
+from eval.stats import mcnemar_exact, paired_bootstrap
 from eval.tables import format_table
 
 WALL_CLOCK = ("latency_s", "scene_latency_s", "network_s", "solver_s")
@@ -49,6 +51,7 @@ def compare_records(a: list[dict], b: list[dict]) -> dict:
     """The differences of records `a` and `b` (see the module docstring) as a JSON-ready dict:
     {"matched", "only_a", "only_b", "spurious_a", "spurious_b", "gt_translation_max_m",
      "estimators": {NAME: {matched, differing, grasp_trials, grasp_flips, success_a, success_b,
+                           success_b_minus_a: {diff, ci_low, ci_high, mcnemar_p} or None,
                            prediction_flips, translation_mm: {n, median, max}, rotation_deg: {...}}}}."""
     index_a = {_key(r): r for r in a if r["gt"] is not None}
     index_b = {_key(r): r for r in b if r["gt"] is not None}
@@ -58,15 +61,15 @@ def compare_records(a: list[dict], b: list[dict]) -> dict:
     for key in common:
         ra, rb = index_a[key], index_b[key]
         e = per.setdefault(key[2], {"matched": 0, "differing": 0, "grasp_trials": 0, "grasp_flips": 0,
-                                    "successes_a": 0, "successes_b": 0, "prediction_flips": 0, "t": [], "r": []})
+                                    "outcomes_a": [], "outcomes_b": [], "prediction_flips": 0, "t": [], "r": []})
         e["matched"] += 1
         e["differing"] += _content(ra) != _content(rb)
         gt_shift = max(gt_shift, float(np.max(np.abs(np.subtract(ra["gt"]["t"], rb["gt"]["t"])))))
         if ra["grasp"] is not None and rb["grasp"] is not None:
             e["grasp_trials"] += 1
-            e["successes_a"] += bool(ra["grasp"]["success"])
-            e["successes_b"] += bool(rb["grasp"]["success"])
-            e["grasp_flips"] += bool(ra["grasp"]["success"]) != bool(rb["grasp"]["success"])
+            e["outcomes_a"].append(bool(ra["grasp"]["success"]))
+            e["outcomes_b"].append(bool(rb["grasp"]["success"]))
+            e["grasp_flips"] += e["outcomes_a"][-1] != e["outcomes_b"][-1]
         if (ra["pred"] is None) != (rb["pred"] is None):
             e["prediction_flips"] += 1
         elif ra["pred"] is not None:
@@ -75,11 +78,15 @@ def compare_records(a: list[dict], b: list[dict]) -> dict:
     estimators = {}
     for name, e in per.items():
         trials = e["grasp_trials"]
+        paired = paired_bootstrap(e["outcomes_b"], e["outcomes_a"]) if trials else None
         estimators[name] = {
             "matched": e["matched"], "differing": e["differing"], "grasp_trials": trials,
             "grasp_flips": e["grasp_flips"],
-            "success_a": e["successes_a"] / trials if trials else None,
-            "success_b": e["successes_b"] / trials if trials else None,
+            "success_a": float(np.mean(e["outcomes_a"])) if trials else None,
+            "success_b": float(np.mean(e["outcomes_b"])) if trials else None,
+            "success_b_minus_a": None if paired is None else {
+                "diff": paired["diff"], "ci_low": paired["ci_low"], "ci_high": paired["ci_high"],
+                "mcnemar_p": mcnemar_exact(e["outcomes_b"], e["outcomes_a"])["p_value"]},
             "prediction_flips": e["prediction_flips"],
             "translation_mm": _stats(e["t"]), "rotation_deg": _stats(e["r"])}
     return {"matched": len(common), "only_a": len(index_a) - len(common), "only_b": len(index_b) - len(common),
@@ -91,6 +98,13 @@ def _percent(rate: float | None) -> float | None:
     return None if rate is None else 100.0 * rate
 
 
+def _paired_cell(paired: dict | None) -> str:
+    if paired is None:
+        return "-"
+    return (f"{100 * paired['diff']:+.1f} [{100 * paired['ci_low']:+.1f}, {100 * paired['ci_high']:+.1f}] "
+            f"({paired['mcnemar_p']:.2g})")
+
+
 def report(diff: dict) -> str:
     """The comparison as a plain-text table with a header line."""
     cell = lambda v, fmt: "-" if v is None else format(v, fmt)
@@ -99,13 +113,15 @@ def report(diff: dict) -> str:
         rows.append([name, str(e["matched"]), str(e["differing"]),
                      f"{e['grasp_flips']}/{e['grasp_trials']}",
                      f"{cell(_percent(e['success_a']), '.1f')} / {cell(_percent(e['success_b']), '.1f')}",
+                     _paired_cell(e["success_b_minus_a"]),
                      str(e["prediction_flips"]),
                      f"{cell(e['translation_mm']['median'], '.3g')} / {cell(e['translation_mm']['max'], '.3g')}",
                      f"{cell(e['rotation_deg']['median'], '.3g')} / {cell(e['rotation_deg']['max'], '.3g')}"])
     head = (f"{diff['matched']} records matched by (scene, object, estimator); {diff['only_a']} only in A, "
             f"{diff['only_b']} only in B; spurious predictions {diff['spurious_a']} / {diff['spurious_b']}; "
             f"ground truths moved at most {cell(diff['gt_translation_max_m'], '.3g')} m")
-    table = format_table(["estimator", "matched", "differing", "grasp flips", "success A / B %", "pred flips",
+    table = format_table(["estimator", "matched", "differing", "grasp flips", "success A / B %",
+                          "B − A pp [95 %] (McNemar p)", "pred flips",
                           "Δt mm med / max", "ΔR° med / max"], rows)
     return head + "\n\n" + table + "\n"
 

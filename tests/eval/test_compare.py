@@ -38,6 +38,9 @@ def test_flips_and_pose_differences_are_counted_per_estimator():
     assert ea["rotation_deg"]["max"] == pytest.approx(3.0, abs=1e-6) and ea["rotation_deg"]["median"] == 0.0
     assert eb["prediction_flips"] == 1 and eb["differing"] == 1 and eb["grasp_flips"] == 0
     assert eb["translation_mm"]["n"] == 5 and diff["gt_translation_max_m"] == 0.0
+    paired = ea["success_b_minus_a"]                               # one success lost in B of 6 trials
+    assert paired["diff"] == pytest.approx(-1 / 6) and paired["ci_low"] <= paired["diff"] <= paired["ci_high"] <= 0
+    assert paired["mcnemar_p"] == pytest.approx(1.0) and eb["success_b_minus_a"]["diff"] == 0.0
 
 
 def test_cli_prints_and_writes_json_and_refuses_unrelated_files(tmp_path, capsys):
