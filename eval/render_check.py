@@ -21,7 +21,7 @@ def run_render_settings(config) -> dict:
     width, height = config.image_size
     return render_settings(RenderConfig(width=int(width), height=int(height), spp=int(config.spp),
                                         denoise=bool(config.denoise),
-                                        denoise_quality=getattr(config, "denoise_quality", RenderConfig.denoise_quality)))
+                                        denoise_quality=config.denoise_quality))
 
 
 def trained_render_settings(estimator: Any) -> dict[str, dict | None]:

@@ -23,12 +23,17 @@ def _ideas(row: int) -> str:
     return "".join(letter for letter, on in zip(IDEAS, ROWS[row]) if on) or "none"
 
 
+def _paper(result: dict) -> dict[str, list[float]]:
+    """The paper's Table III as ablation.json keeps it (row as a string -> COLUMNS)."""
+    return result.get("paper") or {str(r): list(v) for r, v in PAPER.items()}
+
+
 def readme_table(result: dict, seed: int = 0) -> str:
     """The eight rows of `seed` as columns; '–' where a row is missing."""
     rows = result["rows"]
     cells = {r: rows.get(Variant(r, seed).name) for r in sorted(ROWS)}
     fmt = lambda r, col, key="ap": "–" if cells[r] is None else f"{cells[r][col][key]:.1f}"  # noqa: E731
-    paper = result.get("paper") or {str(r): v for r, v in PAPER.items()}
+    paper = _paper(result)
     lines = ["| row (ideas) | " + " | ".join(f"{r} ({_ideas(r)})" for r in sorted(ROWS)) + " |",
              "|---|" + "---:|" * len(ROWS)]
     for label, col, c in (("3D50", "3D50", 1), ("10°5cm", "10deg5cm", 2)):
@@ -41,7 +46,7 @@ def readme_table(result: dict, seed: int = 0) -> str:
 def results_table(result: dict) -> str:
     """One line per variant (first seed's rows 1-8, then the other seeds' rows)."""
     rows = result["rows"]
-    paper = result.get("paper") or {str(r): v for r, v in PAPER.items()}
+    paper = _paper(result)
     seeds = sorted({Variant.parse(name).seed for name in rows} | {0})
     lines = ["| row | A | B | C | 3D25 | 3D50 | 10°5cm | median rot. error, ° | 10°5cm − row 8 | 10°5cm − row 1 |",
              "|---|---|---|---|---:|---:|---:|---:|---:|---:|"]

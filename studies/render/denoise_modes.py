@@ -8,8 +8,9 @@ the same random physics-settled scenes for a seed, the left view, the reference 
 chunks, PSNR on the env's 8-bit sRGB image over the whole view and over the glass pixels). Each
 scene's 4-spp raw view is rendered once and denoised in every mode of `envs.denoise.QUALITIES`,
 so the modes differ by the denoiser alone. Then the seconds of denoising one full-size (640x480)
-view, per mode, at `--threads` (make bench's workers denoise on one thread each): the minimum of
-`--repeats` CPU-time measurements, which other jobs on the machine inflate less than wall time.
+view (a synthetic noisy image: OIDN's cost depends on the size, not the content), per mode, at
+`--threads` (make bench's workers denoise on one thread each): the minimum of `--repeats`
+CPU-time measurements, which other jobs on the machine inflate less than wall time.
 """
 from __future__ import annotations
 
