@@ -1,6 +1,11 @@
 """One benchmark scene: one reset and one render, every estimator on that observation, every
 estimator's best grasp of every object tried from the same saved physics state. With learned
-masks, each observed slot is matched to its object by mask IoU first (`eval.bench.detections`)."""
+masks, each observed slot is matched to its object by mask IoU first (`eval.bench.detections`).
+
+A trial is a pure function of the scene's saved state and the action (the world is rebuilt
+bit-exactly before each, `PhysicsWorld.restore_state`), so an action already tried in the scene
+(two estimators with identical poses, as stereopose and stereopose_refined on cups and mugs) reuses
+that trial's outcome instead of simulating it again."""
 from __future__ import annotations
 
 import contextlib
@@ -109,7 +114,7 @@ class SceneRunner:
         evaluated = [o for o in info["objects"]
                      if o["pixels"] >= c.min_visible_pixels and right_pixels.get(o["slot"], 0) >= c.min_visible_pixels]
         truth = info if c.masks == "gt" else detection_truth(info, matches, obs)
-        records, poses = [], {}
+        records, poses, tried = [], {}, {}
         for spec, estimator in self.estimators.items():
             if estimator.name in crashed:
                 message = crashed[estimator.name]
@@ -120,7 +125,7 @@ class SceneRunner:
                     outcome = run_estimator(estimator, obs, truth, c.estimate_timeout_s)
                 note(None)
             poses[estimator.name] = valid = outcome.valid
-            trial = (lambda slot, gt_slot, pred: self._grasp(obs, slot, gt_slot, pred, valid)) if c.grasp else None
+            trial = (lambda slot, gt_slot, pred: self._grasp(obs, slot, gt_slot, pred, valid, tried)) if c.grasp else None
             records += estimator_records(name, estimator.name, c.masks, evaluated, matches, outcome,
                                          object_timings(estimator, outcome, len(obs.slots())), trial)
         qualitative = None
@@ -130,16 +135,22 @@ class SceneRunner:
                            "extras": {n: {s: e.extras for s, e in v.items()} for n, v in poses.items()}}
         return SceneResult(name, records, qualitative, len(evaluated))
 
-    def _grasp(self, obs: Observation, slot: int, gt_slot: int, pred: PoseEstimate | None, valid: dict) -> dict:
+    def _grasp(self, obs: Observation, slot: int, gt_slot: int, pred: PoseEstimate | None, valid: dict,
+               tried: dict[bytes, dict]) -> dict:
         """The trial of the best planned grasp of observed `slot` (the object of `gt_slot`) from this
-        estimator's poses; it succeeds only when that object is held."""
+        estimator's poses; it succeeds only when that object is held. `tried`: the scene's trial
+        outcomes by action bytes, read and extended here."""
         if pred is None:
             return {"success": False, "reason": "no_estimate"}
         others = [e for s, e in valid.items() if s != slot]
         grasps = plan_grasps(pred, obs.T_world_camera, others)
         if not grasps:
             return {"success": False, "reason": "no_grasp_planned"}
-        outcome = self.env.trial(grasp_to_action(grasps[0]))
+        action = grasp_to_action(grasps[0])
+        key = action.tobytes()
+        if key not in tried:
+            tried[key] = self.env.trial(action)
+        outcome = tried[key]
         held = outcome["slot"]
         reason = outcome["reason"] if not outcome["success"] else (None if held == gt_slot else "wrong_object")
         return {"success": bool(outcome["success"] and held == gt_slot), "reason": reason, "held": held,
