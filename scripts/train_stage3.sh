@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Stage 3 of StereoPose and KeyPose (docs/training.md §"Continuing StereoPose and KeyPose"): warm
 # starts from the shipped checkpoints, 5000 steps x 16 each on the same union of crops, a snapshot
-# every 1000 steps (the learning curve's points). Both run at once on one thread each; when KeyPose
-# is done (about 55 min), StereoPose goes on with both threads. Rerun it after any stop: every
-# stage resumes from its last checkpoint (every 250 steps), a finished one returns at once.
-#   scripts/train_stage3.sh [DATA_DIR] [RUNS_DIR]
+# every 1000 steps (the learning curve's points). Both run at once on one thread each; StereoPose
+# goes in 10-minute segments while KeyPose runs, then on both threads once KeyPose is done. Rerun
+# it after any stop: every run resumes from its last checkpoint (every 250 steps), and a finished
+# one returns at once.
+#   [STEPS=5000] scripts/train_stage3.sh [DATA_DIR] [RUNS_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -12,18 +13,22 @@ CACHE=${XDG_CACHE_HOME:-$HOME/.cache}/transparent-grasp
 DATA=${1:-$CACHE/data/stereopose_train_all}
 RUNS=${2:-$CACHE/runs}
 [ -f "$DATA/manifest.json" ] || { echo "no training data at $DATA (docs/training.md, step 1)" >&2; exit 2; }
-COMMON=(--config cpu --steps 5000 --data "$DATA" --set train.snapshot_every=1000
+COMMON=(--config cpu --steps "${STEPS:-5000}" --data "$DATA" --set train.snapshot_every=1000
         --set train.checkpoint_every=250 --workers 0 --no-progress)
-resume() { [ -f "$1/resume/state.pt" ] && echo --resume || true; }
 KP=$RUNS/keypose_stage3 SP=$RUNS/stereopose_stage3
-$PY -m perception.baselines.keypose.train --init assets/checkpoints/keypose "${COMMON[@]}" \
+resume() { [ -f "$1/resume/state.pt" ] && echo --resume || true; }
+finished() { "$PY" -c 'import json, sys; sys.exit(0 if json.load(open(sys.argv[1])).get("finished") else 1)' \
+             "$1/train.json" 2>/dev/null; }
+stereopose() { "$PY" -m perception.stereopose.train --init assets/checkpoints/stereopose_cpu "${COMMON[@]}" \
+               --out "$SP" $(resume "$SP") "$@"; }
+"$PY" -m perception.baselines.keypose.train --init assets/checkpoints/keypose "${COMMON[@]}" \
     --out "$KP" --threads 1 $(resume "$KP") &
 keypose=$!
 trap 'kill $keypose 2>/dev/null || true' EXIT INT TERM
-$PY -m perception.stereopose.train --init assets/checkpoints/stereopose_cpu "${COMMON[@]}" \
-    --out "$SP" --threads 1 --max-minutes 55 $(resume "$SP")
-wait $keypose
+while kill -0 "$keypose" 2>/dev/null && ! finished "$SP"; do
+    stereopose --threads 1 --max-minutes 10
+done
+wait "$keypose"
 trap - EXIT INT TERM
-$PY -m perception.stereopose.train --init assets/checkpoints/stereopose_cpu "${COMMON[@]}" \
-    --out "$SP" --threads 2 $(resume "$SP")
+finished "$SP" || stereopose --threads 2
 echo "stage 3 done: $SP $KP"
