@@ -5,7 +5,8 @@
 # goes in 10-minute segments while KeyPose runs, then on both threads once KeyPose is done. Rerun
 # it after any stop: every run resumes from its last checkpoint (every 250 steps), and a finished
 # one returns at once.
-#   [STEPS=5000] scripts/train_stage3.sh [DATA_DIR] [RUNS_DIR]
+#   [STEPS=5000] [SNAPSHOT_EVERY=1000] [SP_THREADS=2] scripts/train_stage3.sh [DATA_DIR] [RUNS_DIR]
+# SP_THREADS: StereoPose's threads once KeyPose is done (1 leaves a core for the validation runs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -13,7 +14,7 @@ CACHE=${XDG_CACHE_HOME:-$HOME/.cache}/transparent-grasp
 DATA=${1:-$CACHE/data/stereopose_train_all}
 RUNS=${2:-$CACHE/runs}
 [ -f "$DATA/manifest.json" ] || { echo "no training data at $DATA (docs/training.md, step 1)" >&2; exit 2; }
-COMMON=(--config cpu --steps "${STEPS:-5000}" --data "$DATA" --set train.snapshot_every=1000
+COMMON=(--config cpu --steps "${STEPS:-5000}" --data "$DATA" --set train.snapshot_every="${SNAPSHOT_EVERY:-1000}"
         --set train.checkpoint_every=250 --workers 0 --no-progress)
 KP=$RUNS/keypose_stage3 SP=$RUNS/stereopose_stage3
 resume() { [ -f "$1/resume/state.pt" ] && echo --resume || true; }
@@ -30,5 +31,5 @@ while kill -0 "$keypose" 2>/dev/null && ! finished "$SP"; do
 done
 wait "$keypose"
 trap - EXIT INT TERM
-finished "$SP" || stereopose --threads 2
+finished "$SP" || stereopose --threads "${SP_THREADS:-2}"
 echo "stage 3 done: $SP $KP"

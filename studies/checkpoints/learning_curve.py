@@ -10,14 +10,13 @@ A point is one checkpoint; `--run NAME=DIR` adds DIR's snapshots (snapshots/step
 "samples_seen_total"), its y the validation AP (`studies.checkpoints.validation`: --objects per
 category from single-category and from mixed scenes). Per estimator and column the fit is
 AP = a + b ln(samples) (least squares over its points); from it, the AP gained per doubling of the
-samples and the samples at which the fit reaches a target (the paper's bottle 10deg5cm, 57.8).
-Written: OUT/learning_curve.json and OUT/learning_curve.png.
+samples and the samples at which the fit reaches a target (the paper's bottle 10deg5cm, 57.8),
+each with a 95 % interval from resampling the validation objects (`curve_fit.bootstrap_fit`). Written: OUT/learning_curve.json and OUT/learning_curve.png.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -27,29 +26,12 @@ from assets import CATEGORIES
 from assets.cache import cache_dir
 from common.atomic import atomic_write_text
 from perception.training.lineage import checkpoint_lineage, samples_seen_total
+from studies.checkpoints.curve_fit import bootstrap_fit, log_fit, samples_to_reach
 from studies.checkpoints.validation import cached_rows, score_table
 
 COLUMNS = ("10deg5cm", "3D50")
 PAPER_BOTTLE_10DEG5CM = 57.8
 """The paper's StereoPose bottle 10deg5cm AP (its Table I)."""
-
-
-def log_fit(samples: list[float], values: list[float]) -> dict | None:
-    """AP = a + b ln(samples) by least squares; None with fewer than two distinct sample counts."""
-    x, y = np.log(np.asarray(samples, float)), np.asarray(values, float)
-    if len(set(x.tolist())) < 2:
-        return None
-    b, a = np.polyfit(x, y, 1)
-    residual = y - (a + b * x)
-    return {"a": float(a), "b": float(b), "per_doubling": float(b * math.log(2)),
-            "rms_residual": float(np.sqrt(np.mean(residual ** 2))), "points": len(x)}
-
-
-def samples_to_reach(fit: dict | None, target: float) -> float | None:
-    """The sample count at which the fitted trend reaches `target` (None when it never rises)."""
-    if fit is None or fit["b"] <= 0:
-        return None
-    return float(math.exp((target - fit["a"]) / fit["b"]))
 
 
 def expand(items: list[str], runs: bool) -> list[tuple[str, Path]]:
@@ -122,20 +104,27 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(args.threads)
     cache, categories = cache_dir("checkpoint_validation"), tuple(args.categories)
     curves: dict[str, dict] = {}
+    rows: dict[str, list[list[dict]]] = {}
     for name, checkpoint in points:
         lineage = checkpoint_lineage(checkpoint)
-        table = score_table(cached_rows(cache, name, checkpoint, categories, args.objects))
+        rows.setdefault(name, []).append(cached_rows(cache, name, checkpoint, categories, args.objects))
+        table = score_table(rows[name][-1])
         point = {"checkpoint": str(checkpoint), "samples": samples_seen_total(lineage), "stages": len(lineage),
                  "tables": table}
         curves.setdefault(name, {"points": []})["points"].append(point)
         print(f"{name} {checkpoint}: {point['samples']} samples, 10deg5cm {table['mean']['10deg5cm']:.1f}, "
               f"3D50 {table['mean']['3D50']:.1f}", flush=True)
-    for curve in curves.values():
+    for name, curve in curves.items():
+        samples = [p["samples"] for p in curve["points"]]
         keys = [k for k in curve["points"][0]["tables"]]
-        curve["fits"] = {k: {c: log_fit([p["samples"] for p in curve["points"]], [p["tables"][k][c] for p in curve["points"]])
-                             for c in COLUMNS} for k in keys}
+        curve["fits"] = {k: {c: log_fit(samples, [p["tables"][k][c] for p in curve["points"]]) for c in COLUMNS}
+                         for k in keys}
         bottle = curve["fits"].get("bottle", {}).get("10deg5cm")
         curve["samples_to_paper_bottle_10deg5cm"] = samples_to_reach(bottle, PAPER_BOTTLE_10DEG5CM)
+        curve["bands"] = {f"mean {c}": bootstrap_fit(samples, rows[name], "mean", c, score_table) for c in COLUMNS}
+        if "bottle" in keys:
+            curve["bands"]["bottle 10deg5cm"] = bootstrap_fit(samples, rows[name], "bottle", "10deg5cm", score_table,
+                                                              target=PAPER_BOTTLE_10DEG5CM)
     args.out.mkdir(parents=True, exist_ok=True)
     result = {"command": "python -m studies.checkpoints.learning_curve " + " ".join(argv if argv is not None else sys.argv[1:]),
               "objects_per_category_and_kind": args.objects, "paper_bottle_10deg5cm": PAPER_BOTTLE_10DEG5CM,
@@ -147,7 +136,13 @@ def main(argv: list[str] | None = None) -> int:
             fit = curve["fits"]["mean"][column]
             slope = "n/a" if fit is None else f"{fit['per_doubling']:+.1f} AP per doubling"
             print(f"{name} mean {column}: {slope}")
-        print(f"{name}: samples to the paper's bottle 10deg5cm by the fit: {curve['samples_to_paper_bottle_10deg5cm']}")
+            band = curve["bands"][f"mean {column}"]
+            if band:
+                low, high = band["per_doubling_ci95"]
+                print(f"  95 % interval [{low:+.1f}, {high:+.1f}] (objects resampled; points span "
+                      f"{band['samples_span'][0]:.0f}-{band['samples_span'][1]:.0f} samples)")
+        print(f"{name}: samples to the paper's bottle 10deg5cm by the fit: {curve['samples_to_paper_bottle_10deg5cm']}"
+              f" (95 % interval {(curve['bands'].get('bottle 10deg5cm') or {}).get('samples_to_target_ci95')}; None: never)")
     print(f"wrote {args.out / 'learning_curve.json'} and {args.out / 'learning_curve.png'}")
     return 0
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from studies.checkpoints.choose import decide, promote
-from studies.checkpoints.learning_curve import expand, log_fit, samples_to_reach
+from studies.checkpoints.curve_fit import bootstrap_fit, log_fit, samples_to_reach
+from studies.checkpoints.learning_curve import expand
 from studies.checkpoints.validation import paired_difference, score_table
 
 
@@ -44,6 +45,22 @@ def test_the_paired_difference_is_zero_for_equal_rows_and_positive_for_more_hits
     assert better["difference"] > 40 and better["ci95"][0] > 0
     with pytest.raises(ValueError, match="same objects"):
         paired_difference(base, base[:-1])
+
+
+def test_the_bootstrap_band_brackets_a_rising_trend_and_refuses_unpaired_points():
+    samples = [1e4, 2e4, 4e4]
+    points = [_rows([i < n for i in range(40)]) for n in (10, 20, 30)]     # 25, 50, 75 % hits
+    band = bootstrap_fit(samples, points, "mug", "10deg5cm", score_table, target=90.0, n_boot=100)
+    fit = log_fit(samples, [score_table(p)["mug"]["10deg5cm"] for p in points])
+    low, high = band["per_doubling_ci95"]
+    assert 0 < low <= fit["per_doubling"] <= high and band["rising_fraction"] == 1.0
+    low, high = band["samples_to_target_ci95"]
+    assert low <= samples_to_reach(fit, 90.0) <= high
+    flat = bootstrap_fit(samples, [points[0]] * 3, "mug", "10deg5cm", score_table, target=90.0, n_boot=20)
+    assert flat["per_doubling_ci95"] == pytest.approx([0.0, 0.0], abs=1e-9) and flat["samples_to_target_ci95"] == [None, None]
+    assert bootstrap_fit([1e4, 1e4], points[:2], "mug", "10deg5cm", score_table) is None
+    with pytest.raises(ValueError, match="same objects"):
+        bootstrap_fit(samples, [points[0], points[1][:-1], points[2]], "mug", "10deg5cm", score_table)
 
 
 def test_only_a_better_candidate_is_promoted(tmp_path):
