@@ -41,15 +41,18 @@ def object_row(estimate, o: dict, category: str) -> dict:
 
 def validation_rows(estimator_name: str, checkpoint: str | Path, categories: tuple[str, ...], objects: int,
                     kind: str = "single", seed: int | None = None, max_scenes: int = 400,
-                    min_pixels: int = MIN_PIXELS, device: str = "cpu") -> tuple[list[dict], dict]:
+                    min_pixels: int = MIN_PIXELS, device: str = "cpu",
+                    render_items: tuple[str, ...] = ()) -> tuple[list[dict], dict]:
     """(one row per validation object, {category: render settings}) of `checkpoint` run as
-    `estimator_name`, `objects` objects per category from scenes of `kind` (scene_cache.SCENE_KINDS)."""
+    `estimator_name`, `objects` objects per category from scenes of `kind` (scene_cache.SCENE_KINDS),
+    rendered as the checkpoint was trained with `render_items` ('FIELD=VALUE' RenderConfig
+    overrides, e.g. 'denoise_quality=fast') on top."""
     from perception import Observation, make_estimator
     from studies.scene_cache import (VALIDATION_SEED, SceneSource, only_category, render_choice,
                                      scene_categories, scene_records)
 
     estimator = make_estimator(estimator_name, checkpoint=str(checkpoint), device=device)
-    spp, render = render_choice(checkpoint, None, [], True)
+    spp, render = render_choice(checkpoint, None, list(render_items), True)
     rows: list[dict] = []
     settings: dict = {}
     for category in categories:
@@ -99,23 +102,25 @@ def weights_key(checkpoint: str | Path) -> str:
 
 
 def cached_rows(cache: Path, estimator_name: str, checkpoint: str | Path, categories: tuple[str, ...], objects: int,
-                kinds: tuple[str, ...] = ("single", "mixed")) -> list[dict]:
+                kinds: tuple[str, ...] = ("single", "mixed"), render_items: tuple[str, ...] = ()) -> list[dict]:
     """`validation_rows` of every scene kind in `kinds` (each row marked with its "kind"), read back
-    from `cache` when these weights were measured so before."""
+    from `cache` when these weights were measured so before (under the same `render_items`)."""
+    import hashlib
     import json
 
     from common.atomic import atomic_write_text
     from eval.records import jsonable
 
-    name = f"{estimator_name}-{weights_key(checkpoint)}-{'_'.join(categories)}-{objects}-{'_'.join(kinds)}.json"
+    render = f"-{hashlib.sha256(repr(sorted(render_items)).encode()).hexdigest()[:8]}" if render_items else ""
+    name = f"{estimator_name}-{weights_key(checkpoint)}-{'_'.join(categories)}-{objects}-{'_'.join(kinds)}{render}.json"
     path = Path(cache) / name
     if path.is_file():
         return json.loads(path.read_text())["rows"]
     rows = []
     for kind in kinds:
-        part, _ = validation_rows(estimator_name, checkpoint, categories, objects, kind)
+        part, _ = validation_rows(estimator_name, checkpoint, categories, objects, kind, render_items=render_items)
         rows += [{**r, "kind": kind} for r in part]
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, json.dumps(jsonable({"checkpoint": str(checkpoint), "estimator": estimator_name,
-                                                 "rows": rows})))
+                                                 "render_items": list(render_items), "rows": rows})))
     return rows
