@@ -11,7 +11,9 @@ A point is one checkpoint; `--run NAME=DIR` adds DIR's snapshots (snapshots/step
 category from single-category and from mixed scenes). Per estimator and column the fit is
 AP = a + b ln(samples) (least squares over its points); from it, the AP gained per doubling of the
 samples and the samples at which the fit reaches a target (the paper's bottle 10deg5cm, 57.8),
-each with a 95 % interval from resampling the validation objects (`curve_fit.bootstrap_fit`). Written: OUT/learning_curve.json and OUT/learning_curve.png.
+each with a 95 % interval from resampling the validation objects (`curve_fit.bootstrap_fit`), over
+every point and over the stage ends alone (a snapshot is mid-schedule, before its stage's learning-rate
+decays; a run's own directory and a --point are stage ends). Written: OUT/learning_curve.json and OUT/learning_curve.png.
 """
 from __future__ import annotations
 
@@ -50,6 +52,20 @@ def expand(items: list[str], runs: bool) -> list[tuple[str, Path]]:
     return out
 
 
+def trend(points: list[dict], rows: list[list[dict]]) -> dict:
+    """The log fits of `points` (per category and column), the samples at which the bottle
+    10deg5cm fit reaches the paper's, and the bootstrap bands of those fits."""
+    samples = [p["samples"] for p in points]
+    keys = list(points[0]["tables"]) if points else []
+    fits = {k: {c: log_fit(samples, [p["tables"][k][c] for p in points]) for c in COLUMNS} for k in keys}
+    bands = {f"mean {c}": bootstrap_fit(samples, rows, "mean", c, score_table) for c in COLUMNS} if points else {}
+    if "bottle" in keys:
+        bands["bottle 10deg5cm"] = bootstrap_fit(samples, rows, "bottle", "10deg5cm", score_table,
+                                                 target=PAPER_BOTTLE_10DEG5CM)
+    return {"fits": fits, "bands": bands, "samples_to_paper_bottle_10deg5cm":
+            samples_to_reach(fits.get("bottle", {}).get("10deg5cm"), PAPER_BOTTLE_10DEG5CM)}
+
+
 def plot(curves: dict, path: Path) -> None:
     import matplotlib
 
@@ -64,8 +80,11 @@ def plot(curves: dict, path: Path) -> None:
             pts = [(x, y) for x, y in pts if y is not None]
             if not pts:
                 continue
-            line, = ax.plot([x for x, _ in pts], [y for _, y in pts], "o", label=name)
-            fit = curve["fits"].get(category, {}).get(column)
+            line, = ax.plot([x for x, _ in pts], [y for _, y in pts], "o", mfc="none", label=f"{name} (snapshots hollow)")
+            ends = sorted((p["samples"], p["tables"].get(category, {}).get(column)) for p in curve["points"] if p["stage_end"])
+            ax.plot([x for x, _ in ends], [y for _, y in ends], "o", color=line.get_color())
+            fit = (curve["stage_ends"]["fits"].get(category, {}).get(column)
+                   or curve["fits"].get(category, {}).get(column))
             if fit:
                 xs = np.geomspace(min(x for x, _ in pts), max(x for x, _ in pts) * 2, 50)
                 ax.plot(xs, fit["a"] + fit["b"] * np.log(xs), "--", color=line.get_color(), lw=1)
@@ -110,21 +129,14 @@ def main(argv: list[str] | None = None) -> int:
         rows.setdefault(name, []).append(cached_rows(cache, name, checkpoint, categories, args.objects))
         table = score_table(rows[name][-1])
         point = {"checkpoint": str(checkpoint), "samples": samples_seen_total(lineage), "stages": len(lineage),
-                 "tables": table}
+                 "stage_end": checkpoint.parent.name != "snapshots", "tables": table}
         curves.setdefault(name, {"points": []})["points"].append(point)
         print(f"{name} {checkpoint}: {point['samples']} samples, 10deg5cm {table['mean']['10deg5cm']:.1f}, "
               f"3D50 {table['mean']['3D50']:.1f}", flush=True)
     for name, curve in curves.items():
-        samples = [p["samples"] for p in curve["points"]]
-        keys = [k for k in curve["points"][0]["tables"]]
-        curve["fits"] = {k: {c: log_fit(samples, [p["tables"][k][c] for p in curve["points"]]) for c in COLUMNS}
-                         for k in keys}
-        bottle = curve["fits"].get("bottle", {}).get("10deg5cm")
-        curve["samples_to_paper_bottle_10deg5cm"] = samples_to_reach(bottle, PAPER_BOTTLE_10DEG5CM)
-        curve["bands"] = {f"mean {c}": bootstrap_fit(samples, rows[name], "mean", c, score_table) for c in COLUMNS}
-        if "bottle" in keys:
-            curve["bands"]["bottle 10deg5cm"] = bootstrap_fit(samples, rows[name], "bottle", "10deg5cm", score_table,
-                                                              target=PAPER_BOTTLE_10DEG5CM)
+        curve.update(trend(curve["points"], rows[name]))
+        ends = [i for i, p in enumerate(curve["points"]) if p["stage_end"]]
+        curve["stage_ends"] = trend([curve["points"][i] for i in ends], [rows[name][i] for i in ends])
     args.out.mkdir(parents=True, exist_ok=True)
     result = {"command": "python -m studies.checkpoints.learning_curve " + " ".join(argv if argv is not None else sys.argv[1:]),
               "objects_per_category_and_kind": args.objects, "paper_bottle_10deg5cm": PAPER_BOTTLE_10DEG5CM,
@@ -132,17 +144,18 @@ def main(argv: list[str] | None = None) -> int:
     atomic_write_text(args.out / "learning_curve.json", json.dumps(result, indent=1) + "\n")
     plot(curves, args.out / "learning_curve.png")
     for name, curve in curves.items():
-        for column in COLUMNS:
-            fit = curve["fits"]["mean"][column]
-            slope = "n/a" if fit is None else f"{fit['per_doubling']:+.1f} AP per doubling"
-            print(f"{name} mean {column}: {slope}")
-            band = curve["bands"][f"mean {column}"]
-            if band:
+        for label, part in (("every point", curve), ("stage ends", curve["stage_ends"])):
+            for column in COLUMNS:
+                fit, band = part["fits"].get("mean", {}).get(column), part["bands"].get(f"mean {column}")
+                if fit is None or band is None:
+                    print(f"{name} ({label}) mean {column}: n/a (fewer than two sample counts)")
+                    continue
                 low, high = band["per_doubling_ci95"]
-                print(f"  95 % interval [{low:+.1f}, {high:+.1f}] (objects resampled; points span "
-                      f"{band['samples_span'][0]:.0f}-{band['samples_span'][1]:.0f} samples)")
-        print(f"{name}: samples to the paper's bottle 10deg5cm by the fit: {curve['samples_to_paper_bottle_10deg5cm']}"
-              f" (95 % interval {(curve['bands'].get('bottle 10deg5cm') or {}).get('samples_to_target_ci95')}; None: never)")
+                print(f"{name} ({label}) mean {column}: {fit['per_doubling']:+.1f} AP per doubling, 95 % interval "
+                      f"[{low:+.1f}, {high:+.1f}] (points span {band['samples_span'][0]:.0f}-{band['samples_span'][1]:.0f})")
+            reach = (part["bands"].get("bottle 10deg5cm") or {}).get("samples_to_target_ci95")
+            print(f"{name} ({label}): samples to the paper's bottle 10deg5cm by the fit: "
+                  f"{part['samples_to_paper_bottle_10deg5cm']} (95 % interval {reach}; None: never)")
     print(f"wrote {args.out / 'learning_curve.json'} and {args.out / 'learning_curve.png'}")
     return 0
 
