@@ -24,7 +24,7 @@ from assets.cache import cache_dir
 from common.atomic import atomic_write_text
 from studies.checkpoints.validation import cached_rows, paired_difference, score_table
 
-SHIPPED_FILES = ("model.pt", "config.json", "train.json", "render_settings.json", "loss_curve.png")
+SHIPPED_FILES = ("model.pt", "config.json", "train.json", "render_settings.json", "loss_curve.png", "loss_log.jsonl")
 """What a promotion copies from the candidate into the shipped directory."""
 COLUMNS = ("3D25", "3D50", "10deg5cm", "10deg10cm")
 
