@@ -11,9 +11,10 @@ A point is one checkpoint; `--run NAME=DIR` adds DIR's snapshots (snapshots/step
 category from single-category and from mixed scenes). Per estimator and column the fit is
 AP = a + b ln(samples) (least squares over its points); from it, the AP gained per doubling of the
 samples and the samples at which the fit reaches a target (the paper's bottle 10deg5cm, 57.8),
-each with a 95 % interval from resampling the validation objects (`curve_fit.bootstrap_fit`), over
-every point and over the stage ends alone (a snapshot is mid-schedule, before its stage's learning-rate
-decays; a run's own directory and a --point are stage ends). Written: OUT/learning_curve.json and OUT/learning_curve.png.
+each with a 95 % interval from resampling the validation objects (`curve_fit.bootstrap_fit`),
+over every point and over the stage ends alone (a snapshot is mid-schedule, before its stage's
+learning-rate decays; a run's own directory and a --point are stage ends).
+Written: OUT/learning_curve.json and OUT/learning_curve.png.
 """
 from __future__ import annotations
 
