@@ -18,6 +18,7 @@ import numpy as np
 from envs.backend import BackendChoice, activate, select_backend
 from envs.camera import CV_TO_MITSUBA, StereoRig
 from envs.denoise import QUALITIES as DENOISE_QUALITIES
+from envs import kernel_inputs
 from envs.guides import GUIDE_INTEGRATOR, register as register_guides
 from envs.scene import GlassMaterial, SceneSpec
 from envs.textures import TextureSpec, dot_pattern, make_texture, srgb_to_linear
@@ -170,6 +171,10 @@ class MitsubaScene:
         import drjit
 
         self.dr = drjit
+        # Per-scene IORs and the table's UV scale as kernel inputs: one kernel for every scene.
+        self._kernel_inputs = self.backend.name != "scalar"
+        if self._kernel_inputs:
+            kernel_inputs.register(self.mi)
         self._build()
         self.spec: SceneSpec | None = None
 
@@ -181,11 +186,18 @@ class MitsubaScene:
         c = self.config
         if c.opaque:
             return {"type": "diffuse", "reflectance": {"type": "rgb", "value": [c.opaque_albedo] * 3}}
-        kind = "roughdielectric" if c.rough_glass else "dielectric"
-        bsdf = {"type": kind, "int_ior": 1.5, "specular_transmittance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
+        tint = {"type": "rgb", "value": [1.0, 1.0, 1.0]}
         if c.rough_glass:
-            bsdf["alpha"] = 0.01
-        return bsdf
+            return {"type": "roughdielectric", "int_ior": 1.5, "specular_transmittance": tint, "alpha": 0.01}
+        if self._kernel_inputs:
+            return {"type": kernel_inputs.DIELECTRIC, "eta": 1.5, "specular_transmittance": tint}
+        return {"type": "dielectric", "int_ior": 1.5, "specular_transmittance": tint}
+
+    def _table_reflectance(self, texture: dict) -> dict:
+        """The table's texture; its UV scale a kernel input where there are kernels."""
+        if self._kernel_inputs:
+            return {"type": kernel_inputs.UV_SCALED, "scale": 1.0, "texture": texture}
+        return texture
 
     def _sensor_description(self, width: int, height: int, spp: int) -> dict:
         return {"type": "perspective", "fov_axis": "x", "fov": 60.0, "near_clip": 0.01, "far_clip": 100.0,
@@ -203,7 +215,8 @@ class MitsubaScene:
             "sensor": self._sensor_description(c.width, c.height, c.spp),
             **({"ir_sensor": self._sensor_description(*c.ir_size, c.ir_spp)} if c.ir_scale > 1 else {}),
             "table": {"type": "rectangle", "to_world": mi.ScalarTransform4f().scale([1.5, 1.5, 1.0]),
-                      "bsdf": {"type": "diffuse", "reflectance": {"type": "bitmap", "bitmap": self._bitmap(tex)}}},
+                      "bsdf": {"type": "diffuse", "reflectance": self._table_reflectance(
+                          {"type": "bitmap", "bitmap": self._bitmap(tex)})}},
             "backdrop": {"type": "rectangle",
                          "bsdf": {"type": "diffuse", "reflectance": {"type": "bitmap", "bitmap": self._bitmap(tex)}}},
             "envmap": {"type": "envmap", "bitmap": self._bitmap(np.full((env_h, env_w, 3), 0.5, np.float32))},
@@ -258,7 +271,7 @@ class MitsubaScene:
         if self.config.opaque:
             return
         p = self.params
-        p[f"obj{k}.bsdf.eta"] = float(material.ior)
+        p[f"obj{k}.bsdf.eta"] = self._uniform(material.ior) if self._kernel_inputs else float(material.ior)
         p[f"obj{k}.bsdf.specular_transmittance.value"] = self.mi.Color3f(*material.tint)
         if self.config.rough_glass:
             p[f"obj{k}.bsdf.alpha.value"] = float(max(material.roughness, 1e-3))
@@ -288,8 +301,13 @@ class MitsubaScene:
             else:
                 self._set_mesh(k, None)
         env = spec.environment
-        self._set_texture("table.bsdf.reflectance.data", env.table, (c.texture_size, c.texture_size))
-        p["table.bsdf.reflectance.to_uv"] = mi.ScalarTransform3f().scale([1.5 * env.table_uv_scale] * 2)
+        uv_scale = 1.5 * env.table_uv_scale
+        if self._kernel_inputs:
+            self._set_texture("table.bsdf.reflectance.texture.data", env.table, (c.texture_size, c.texture_size))
+            p["table.bsdf.reflectance.scale"] = self._uniform(uv_scale)
+        else:
+            self._set_texture("table.bsdf.reflectance.data", env.table, (c.texture_size, c.texture_size))
+            p["table.bsdf.reflectance.to_uv"] = mi.ScalarTransform3f().scale([uv_scale] * 2)
         self._set_texture("backdrop.bsdf.reflectance.data", env.backdrop, (c.texture_size, c.texture_size))
         self._set_texture("envmap.data", env.envmap, c.envmap_size)
         p["envmap.scale"] = self._uniform(env.envmap_scale)
@@ -297,17 +315,17 @@ class MitsubaScene:
         for k in range(c.max_lights):
             if k < len(env.lights):
                 light = env.lights[k]
-                p[f"light{k}.to_world"] = mi.ScalarTransform4f(_rectangle_to_world(
+                p[f"light{k}.to_world"] = self._transform(_rectangle_to_world(
                     light.centre, (1, 0, 0), (0, -1, 0), light.size / 2, light.size / 2))
                 p[f"light{k}.emitter.radiance.value"] = mi.Color3f(*light.radiance)
                 lit = max(light.radiance) > 0 or c.sample_dark_lights
                 p[f"light{k}.emitter.sampling_weight"] = 1.0 if lit else 0.0
             else:
-                p[f"light{k}.to_world"] = mi.ScalarTransform4f(_rectangle_to_world((0, 0, HIDDEN_Z), (1, 0, 0), (0, -1, 0), 1e-3, 1e-3))
+                p[f"light{k}.to_world"] = self._transform(_rectangle_to_world((0, 0, HIDDEN_Z), (1, 0, 0), (0, -1, 0), 1e-3, 1e-3))
                 p[f"light{k}.emitter.radiance.value"] = mi.Color3f(0.0, 0.0, 0.0)
                 # No light samples wasted on an unused (dark) light.
                 p[f"light{k}.emitter.sampling_weight"] = 1.0 if c.sample_dark_lights else 0.0
-        p["projector.to_world"] = mi.ScalarTransform4f(spec.rig.T_world_projector @ CV_TO_MITSUBA)
+        p["projector.to_world"] = self._transform(spec.rig.T_world_projector @ CV_TO_MITSUBA)
         for key in self._sensors:
             p[f"{key}.x_fov"] = spec.rig.intrinsics.fov_x_deg
         p.update()
@@ -324,7 +342,7 @@ class MitsubaScene:
         forward /= max(np.linalg.norm(forward), 1e-9)
         centre = np.array([forward[0] * distance, forward[1] * distance, 0.6])
         x_axis = np.cross(np.array([0.0, 0.0, 1.0]), -forward)
-        to_world = self.mi.ScalarTransform4f(_rectangle_to_world(centre, x_axis, (0, 0, 1), 2.0, 1.2))
+        to_world = self._transform(_rectangle_to_world(centre, x_axis, (0, 0, 1), 2.0, 1.2))
         self.params["backdrop.to_world"] = to_world
         self.environment_params["backdrop.to_world"] = to_world
 
@@ -333,6 +351,16 @@ class MitsubaScene:
         """`value` as an opaque JIT scalar (a kernel input, not a constant compiled into it), so
         that the RGB and IR lightings of a scene share one path-tracing kernel; as is on scalar."""
         return value if self.backend.name == "scalar" else self.dr.opaque(self.mi.Float, float(value))
+
+    def _transform(self, matrix: np.ndarray):
+        """The (4, 4) `matrix` as a shape's or emitter's `to_world`: an opaque JIT transform (kernel
+        input) where there are kernels, so that a new pose does not recompile the path tracer."""
+        transform = self.mi.ScalarTransform4f(np.asarray(matrix, float))
+        if not self._kernel_inputs:
+            return transform
+        transform = self.mi.AffineTransform4f(transform)  # the scalar inverse, as Mitsuba computes it
+        self.dr.make_opaque(transform)
+        return transform
 
     def set_lighting(self, mode: str) -> None:
         """"rgb": visible lights, projector off; "ir": projector on, visible light dimmed."""
