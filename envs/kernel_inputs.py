@@ -2,8 +2,9 @@
 
 Mitsuba 3.9's `dielectric` keeps its IOR as a C++ scalar and `bitmap` its `to_uv` transform,
 so both enter a traced kernel as literals: every new scene (a new IOR per object, a new table
-UV scale) recompiled the path tracer (docs/decisions.md §Rendering). These plugins hold the
-same values as opaque JIT variables, so one compiled kernel serves every scene:
+UV scale) recompiled the path tracer (docs/decisions.md, "Rendering: one compiled kernel for
+every scene"). These plugins hold the same values as opaque JIT variables, so one compiled
+kernel serves every scene:
 
 - `tg_dielectric`: the smooth dielectric of Mitsuba's `dielectric` (same Fresnel lobe choice,
   same weights, unpolarised), its `eta` an opaque `Float`, its `specular_transmittance` a

@@ -15,6 +15,10 @@ right, OIDN, ground-truth maps, IR render and matching, physics reset; `total` i
 of `reset`, `other` what the stages leave of it, `total_cpu` the CPU seconds of the worker's
 threads during it, which a loaded machine inflates less than the wall time), the per-reset rows
 with the 1-minute load average after each, the load before and after, and the CPU and cores.
+Every other arm's observations are also compared with "after"'s of the same seed
+(`compare_observations`: RGB values and depth pixels that differ, the largest RGB difference,
+and the PSNR between the two over the glass pixels), so a speed-up shows whether it kept the
+networks' inputs as they were.
 """
 from __future__ import annotations
 
@@ -23,6 +27,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +38,7 @@ STAGES = ("load", "rgb_left", "rgb_right", "denoise", "gt_maps", "ir_render", "i
 
 _WORKER = r"""
 import json, os, sys, time
-root, overrides = sys.argv[1], json.loads(sys.argv[2])
+root, overrides, out_dir = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3]
 if root:
     sys.path.insert(0, root)
     os.chdir(root)
@@ -47,9 +52,13 @@ if overrides:
 print(json.dumps({"ready": True, "config": repr(env.renderer.config)}), flush=True)
 for line in sys.stdin:
     start, cpu = time.perf_counter(), time.process_time()
-    env.reset(seed=int(line))
+    obs, _ = env.reset(seed=int(line))
     total, cpu = time.perf_counter() - start, time.process_time() - cpu
-    print(json.dumps({**env.timings, "total": total, "total_cpu": cpu, "load_1min": os.getloadavg()[0]}), flush=True)
+    import numpy
+    path = os.path.join(out_dir, f"{int(line)}.npz")
+    numpy.savez(path, **{k: obs[k] for k in ("left_rgb", "right_rgb", "depth", "instance_mask")})
+    print(json.dumps({**env.timings, "total": total, "total_cpu": cpu, "load_1min": os.getloadavg()[0],
+                      "observation": path}), flush=True)
 """
 
 
@@ -76,8 +85,8 @@ def parse_arm(text: str) -> tuple[str, str, dict]:
 class Worker:
     """One arm's env in its own process; `reset(seed)` returns that reset's timings."""
 
-    def __init__(self, root: str, overrides: dict):
-        self.process = subprocess.Popen([sys.executable, "-c", _WORKER, root, json.dumps(overrides)],
+    def __init__(self, root: str, overrides: dict, out_dir: str):
+        self.process = subprocess.Popen([sys.executable, "-c", _WORKER, root, json.dumps(overrides), out_dir],
                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                                         cwd=root or None)
         self.config = self._answer()["config"]
@@ -103,6 +112,30 @@ def with_other(row: dict) -> dict:
     return {**row, "other": row["total"] - sum(row.get(k, 0.0) for k in STAGES)}
 
 
+def compare_observations(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> dict:
+    """How observation `b` differs from `a` (same seed): RGB values (both views, uint8) and depth
+    pixels that differ, the largest RGB difference in levels, and the PSNR (dB) of `b` against `a`
+    over `a`'s glass pixels (`instance_mask` > 0) of both views, inf where they are equal."""
+    rgb_a = np.stack([a["left_rgb"], a["right_rgb"]]).astype(np.int16)
+    rgb_b = np.stack([b["left_rgb"], b["right_rgb"]]).astype(np.int16)
+    if rgb_a.shape != rgb_b.shape or a["depth"].shape != b["depth"].shape:
+        raise ValueError(f"observations of different sizes: {rgb_a.shape} and {rgb_b.shape}")
+    difference = np.abs(rgb_a - rgb_b)
+    depth_a, depth_b = a["depth"], b["depth"]
+    depth_differs = ~((depth_a == depth_b) | (np.isnan(depth_a) & np.isnan(depth_b)))
+    glass = a["instance_mask"] > 0
+    glass_error = (difference[0][glass].astype(float) ** 2).sum() + (difference[1][glass].astype(float) ** 2).sum()
+    mse = glass_error / max(2 * 3 * int(glass.sum()), 1)
+    return {"rgb_values_differing": int((difference > 0).sum()), "rgb_values": int(difference.size),
+            "rgb_max_difference": int(difference.max()), "depth_pixels_differing": int(depth_differs.sum()),
+            "glass_psnr_db": float("inf") if mse == 0 else float(10 * np.log10(255.0 ** 2 / mse))}
+
+
+def _load(path: str) -> dict[str, np.ndarray]:
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files}
+
+
 def medians(rows: list[dict]) -> dict:
     keys = [k for k in (*STAGES, "total", "other", "total_cpu", "load_1min") if all(k in r for r in rows)]
     return {k: float(np.median([r[k] for r in rows])) for k in keys}
@@ -111,25 +144,42 @@ def medians(rows: list[dict]) -> dict:
 def run(arms: list[tuple[str, str, dict]], seeds: list[int], warmup_seed: int) -> dict:
     """Interleaved resets of every arm; the result dict that `main` writes."""
     load_before = os.getloadavg()
-    workers = {label: Worker(root, overrides) for label, root, overrides in arms}
-    try:
-        for worker in workers.values():
-            worker.reset(warmup_seed)
-        rows: dict[str, list[dict]] = {label: [] for label in workers}
-        for n, seed in enumerate(seeds):
-            order = list(workers) if n % 2 == 0 else list(workers)[::-1]
-            for label in order:
-                rows[label].append({"seed": seed, **with_other(workers[label].reset(seed))})
-            print(f"  seed {seed}: " + ", ".join(f"{label} {rows[label][-1]['total']:.2f} s" for label in workers)
-                  + f" (load {os.getloadavg()[0]:.2f})", flush=True)
-    finally:
-        for worker in workers.values():
-            worker.close()
+    with tempfile.TemporaryDirectory() as scratch:
+        dirs = {label: Path(scratch) / label for label, _, _ in arms}
+        for d in dirs.values():
+            d.mkdir()
+        workers = {label: Worker(root, overrides, str(dirs[label])) for label, root, overrides in arms}
+        try:
+            for worker in workers.values():
+                worker.reset(warmup_seed)
+            rows: dict[str, list[dict]] = {label: [] for label in workers}
+            for n, seed in enumerate(seeds):
+                order = list(workers) if n % 2 == 0 else list(workers)[::-1]
+                for label in order:
+                    rows[label].append({"seed": seed, **with_other(workers[label].reset(seed))})
+                reference = _load(rows["after"][-1].pop("observation"))
+                for label in list(workers)[1:]:
+                    rows[label][-1]["vs_after"] = compare_observations(reference,
+                                                                       _load(rows[label][-1].pop("observation")))
+                print(f"  seed {seed}: " + ", ".join(f"{label} {rows[label][-1]['total']:.2f} s" for label in workers)
+                      + f" (load {os.getloadavg()[0]:.2f})", flush=True)
+        finally:
+            for worker in workers.values():
+                worker.close()
     return {"seeds": seeds, "warmup_seed": warmup_seed, "cpu": cpu_model(), "cores": os.cpu_count(),
             "load_average_1_5_15min": {"before": list(load_before), "after": list(os.getloadavg())},
             "arms": {label: {"checkout": root or "this tree", "render_config_overrides": overrides,
                              "render_config": workers[label].config, "median_seconds": medians(rows[label]),
+                             **({"vs_after": differences(rows[label])} if label != "after" else {}),
                              "per_reset": rows[label]} for label, root, overrides in arms}}
+
+
+def differences(rows: list[dict]) -> dict:
+    """An arm's observation differences from "after" summed over its seeds (lowest glass PSNR)."""
+    keys = ("rgb_values_differing", "rgb_values", "depth_pixels_differing")
+    return {**{k: sum(r["vs_after"][k] for r in rows) for k in keys},
+            "rgb_max_difference": max(r["vs_after"]["rgb_max_difference"] for r in rows),
+            "glass_psnr_db_min": min(r["vs_after"]["glass_psnr_db"] for r in rows)}
 
 
 def print_table(result: dict) -> None:
@@ -141,6 +191,12 @@ def print_table(result: dict) -> None:
     print(f"  {'stage':14}" + "".join(f"{label:>12}" for label in arms))
     for k in keys:
         print(f"  {k:14}" + "".join(f"{a['median_seconds'].get(k, float('nan')):12.3f}" for a in arms.values()))
+    for label, arm in arms.items():
+        if "vs_after" in arm:
+            d = arm["vs_after"]
+            print(f"  {label} against after: {d['rgb_values_differing']} of {d['rgb_values']} RGB values differ "
+                  f"(at most {d['rgb_max_difference']} levels), {d['depth_pixels_differing']} depth pixels; "
+                  f"glass PSNR at least {d['glass_psnr_db_min']:.1f} dB")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -1,7 +1,8 @@
 """The observation speed bench's arm parsing and summaries (studies.render.speed_observation)."""
+import numpy as np
 import pytest
 
-from studies.render.speed_observation import STAGES, main, medians, parse_arm, with_other
+from studies.render.speed_observation import STAGES, compare_observations, main, medians, parse_arm, with_other
 
 
 def test_an_arm_names_a_checkout_and_render_config_fields(tmp_path):
@@ -29,3 +30,31 @@ def test_bad_options_stop_with_an_error(capsys):
             main(argv)
         assert stop.value.code == 2
         assert "error:" in capsys.readouterr().err
+
+
+def _observation(rng, size=(6, 8)):
+    mask = np.zeros(size, np.uint8)
+    mask[2:4, 2:6] = 1
+    depth = rng.uniform(0.3, 1.0, size).astype(np.float32)
+    depth[0, 0] = np.nan
+    return {"left_rgb": rng.integers(0, 256, (*size, 3), dtype=np.uint8),
+            "right_rgb": rng.integers(0, 256, (*size, 3), dtype=np.uint8), "depth": depth, "instance_mask": mask}
+
+
+def test_observations_compare_by_values_depth_and_glass_psnr():
+    a = _observation(np.random.default_rng(0))
+    same = compare_observations(a, {k: v.copy() for k, v in a.items()})
+    assert same["rgb_values_differing"] == 0 and same["depth_pixels_differing"] == 0  # NaN equals NaN
+    assert same["glass_psnr_db"] == float("inf") and same["rgb_values"] == 2 * 6 * 8 * 3
+    b = {k: v.copy() for k, v in a.items()}
+    b["left_rgb"][2, 2, 0] = (int(a["left_rgb"][2, 2, 0]) + 4) % 256   # a glass pixel
+    b["right_rgb"][0, 7, 1] = (int(a["right_rgb"][0, 7, 1]) + 1) % 256  # not glass: no PSNR change
+    b["depth"][1, 1] += 0.01
+    d = compare_observations(a, b)
+    assert d["rgb_values_differing"] == 2 and d["depth_pixels_differing"] == 1
+    assert d["rgb_max_difference"] in (4, 252) and d["rgb_max_difference"] >= 1
+    glass_values = 2 * 8 * 3
+    expected = 10 * np.log10(255.0 ** 2 / (d["rgb_max_difference"] ** 2 / glass_values))
+    assert d["glass_psnr_db"] == pytest.approx(expected)
+    with pytest.raises(ValueError, match="different sizes"):
+        compare_observations(a, _observation(np.random.default_rng(1), size=(4, 4)))
