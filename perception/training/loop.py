@@ -22,8 +22,10 @@ run that already reached `run.steps` changes nothing and returns its train.json.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+import subprocess
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -75,6 +77,31 @@ class TrainRun:
     same name and shape (the rest keep their fresh initialisation); ignored on resume."""
 
 
+def describe_init(directory: Path) -> str:
+    """`directory` as a warm start names it: with the git commit that last changed it when it is
+    tracked and unmodified there (a shipped checkpoint changes in place), else with the first 16
+    hex digits of its model.pt's SHA-256."""
+    directory = Path(directory)
+    commit = _clean_commit(directory)
+    if commit:
+        return f"{directory} at commit {commit}"
+    digest = hashlib.sha256((directory / "model.pt").read_bytes()).hexdigest()[:16]
+    return f"{directory} (model.pt sha256 {digest})"
+
+
+def _clean_commit(directory: Path) -> str | None:
+    """The short hash of the last commit touching `directory`, when git tracks it unmodified."""
+    def git(*args: str) -> str | None:
+        try:
+            done = subprocess.run(["git", "-C", str(directory), *args, "--", "."], capture_output=True, text=True,
+                                  timeout=30)
+        except (OSError, subprocess.TimeoutExpired):
+            return None
+        return done.stdout.strip() if done.returncode == 0 else None
+    commit, changes = git("log", "-1", "--format=%h"), git("status", "--porcelain")
+    return commit if commit and changes == "" else None
+
+
 def warm_start(model: nn.Module, directory: Path) -> dict:
     """Copy the weights of `directory`/model.pt into `model` where name and shape match; returns
     {"from", "loaded", "fresh"} (parameter names) for train.json."""
@@ -84,7 +111,7 @@ def warm_start(model: nn.Module, directory: Path) -> dict:
     if not loaded:
         raise CheckpointError(f"{directory}: no weight of its model.pt fits this network")
     model.load_state_dict(loaded, strict=False)
-    return {"from": str(directory), "loaded": len(loaded), "fresh": sorted(set(own) - set(loaded))}
+    return {"from": describe_init(directory), "loaded": len(loaded), "fresh": sorted(set(own) - set(loaded))}
 
 
 @dataclass

@@ -1,11 +1,13 @@
 """train.json's lineage: a warm start carries its ancestor's stages, a resume keeps them, and
 snapshots keep copies of the checkpoint on the way."""
+import hashlib
+import subprocess
 from dataclasses import replace
 
 import torch
 
 from perception.training.lineage import checkpoint_lineage, samples_seen_total
-from perception.training.loop import TrainRun, run_training
+from perception.training.loop import TrainRun, describe_init, run_training
 from tests.perception.training.test_loop import BATCH, LineConfig, build, run
 
 
@@ -17,7 +19,8 @@ def test_a_warm_start_lists_its_ancestors_stages_then_its_own(tmp_path):
     record = run_training(second, build)
     assert [(s["command"], s["steps"], s["batch_size"]) for s in record["lineage"]] == \
         [("test 6", 6, BATCH), ("second", 4, BATCH)]
-    assert record["lineage"][1]["init"] == str(tmp_path / "first")
+    digest = hashlib.sha256((tmp_path / "first" / "model.pt").read_bytes()).hexdigest()[:16]
+    assert record["lineage"][1]["init"] == f"{tmp_path / 'first'} (model.pt sha256 {digest})"
     assert record["samples_seen_total"] == 10 * BATCH == samples_seen_total(checkpoint_lineage(tmp_path / "second"))
 
 
@@ -45,3 +48,15 @@ def test_snapshots_keep_the_weights_of_every_interval(tmp_path):
     final = torch.load(tmp_path / "model.pt", weights_only=True)
     assert not all(torch.equal(six[k], final[k]) for k in final)   # step 6's weights, not the last ones
     assert record["steps"] == 7 and checkpoint_lineage(tmp_path / "snapshots" / "step-000006")[0]["steps"] == 6
+
+
+def test_a_warm_start_from_a_committed_checkpoint_names_its_commit_until_it_changes(tmp_path):
+    run_training(run(tmp_path / "ckpt", 2), build)
+    git = lambda *args: subprocess.run(["git", "-C", str(tmp_path), *args], capture_output=True, text=True,  # noqa: E731
+                                       check=True).stdout.strip()
+    git("init", "-q")
+    git("add", "ckpt")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "checkpoint")
+    assert describe_init(tmp_path / "ckpt") == f"{tmp_path / 'ckpt'} at commit {git('log', '-1', '--format=%h')}"
+    (tmp_path / "ckpt" / "model.pt").write_bytes(b"retrained")
+    assert describe_init(tmp_path / "ckpt").endswith(f"(model.pt sha256 {hashlib.sha256(b'retrained').hexdigest()[:16]})")
