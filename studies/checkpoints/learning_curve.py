@@ -72,6 +72,7 @@ def plot(curves: dict, path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     panels = [("mean", c) for c in COLUMNS] + [("bottle", "10deg5cm")]
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.6))
@@ -92,6 +93,9 @@ def plot(curves: dict, path: Path) -> None:
         if category == "bottle":
             ax.axhline(PAPER_BOTTLE_10DEG5CM, color="grey", lw=0.8, ls=":", label="paper (StereoPose)")
         ax.set_xscale("log")
+        ax.xaxis.set_major_locator(matplotlib.ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda x, _: f"{x / 1000:g}k"))
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("training samples seen (all stages)")
         ax.set_ylabel(f"validation AP {column} (%)")
         ax.set_title(f"{category} {column}")
