@@ -171,7 +171,7 @@ class MitsubaScene:
         import drjit
 
         self.dr = drjit
-        # Per-scene IORs and the table's UV scale as kernel inputs: one kernel for every scene.
+        # Every per-scene value a kernel input (IORs, the table's UV scale, poses): one kernel for all.
         self._kernel_inputs = self.backend.name != "scalar"
         if self._kernel_inputs:
             kernel_inputs.register(self.mi)
@@ -271,7 +271,7 @@ class MitsubaScene:
         if self.config.opaque:
             return
         p = self.params
-        p[f"obj{k}.bsdf.eta"] = self._uniform(material.ior) if self._kernel_inputs else float(material.ior)
+        p[f"obj{k}.bsdf.eta"] = self._uniform(material.ior)
         p[f"obj{k}.bsdf.specular_transmittance.value"] = self.mi.Color3f(*material.tint)
         if self.config.rough_glass:
             p[f"obj{k}.bsdf.alpha.value"] = float(max(material.roughness, 1e-3))

@@ -115,7 +115,7 @@ def with_other(row: dict) -> dict:
 def compare_observations(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> dict:
     """How observation `b` differs from `a` (same seed): RGB values (both views, uint8) and depth
     pixels that differ, the largest RGB difference in levels, and the PSNR (dB) of `b` against `a`
-    over `a`'s glass pixels (`instance_mask` > 0) of both views, inf where they are equal."""
+    over `a`'s glass pixels (`instance_mask` > 0) of both views, None where they are equal."""
     rgb_a = np.stack([a["left_rgb"], a["right_rgb"]]).astype(np.int16)
     rgb_b = np.stack([b["left_rgb"], b["right_rgb"]]).astype(np.int16)
     if rgb_a.shape != rgb_b.shape or a["depth"].shape != b["depth"].shape:
@@ -128,7 +128,7 @@ def compare_observations(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> 
     mse = glass_error / max(2 * 3 * int(glass.sum()), 1)
     return {"rgb_values_differing": int((difference > 0).sum()), "rgb_values": int(difference.size),
             "rgb_max_difference": int(difference.max()), "depth_pixels_differing": int(depth_differs.sum()),
-            "glass_psnr_db": float("inf") if mse == 0 else float(10 * np.log10(255.0 ** 2 / mse))}
+            "glass_psnr_db": None if mse == 0 else float(10 * np.log10(255.0 ** 2 / mse))}
 
 
 def _load(path: str) -> dict[str, np.ndarray]:
@@ -175,11 +175,13 @@ def run(arms: list[tuple[str, str, dict]], seeds: list[int], warmup_seed: int) -
 
 
 def differences(rows: list[dict]) -> dict:
-    """An arm's observation differences from "after" summed over its seeds (lowest glass PSNR)."""
+    """An arm's observation differences from "after" summed over its seeds; the lowest glass PSNR
+    (None: glass pixels equal in every seed)."""
     keys = ("rgb_values_differing", "rgb_values", "depth_pixels_differing")
+    psnrs = [r["vs_after"]["glass_psnr_db"] for r in rows if r["vs_after"]["glass_psnr_db"] is not None]
     return {**{k: sum(r["vs_after"][k] for r in rows) for k in keys},
             "rgb_max_difference": max(r["vs_after"]["rgb_max_difference"] for r in rows),
-            "glass_psnr_db_min": min(r["vs_after"]["glass_psnr_db"] for r in rows)}
+            "glass_psnr_db_min": min(psnrs) if psnrs else None}
 
 
 def print_table(result: dict) -> None:
@@ -194,9 +196,10 @@ def print_table(result: dict) -> None:
     for label, arm in arms.items():
         if "vs_after" in arm:
             d = arm["vs_after"]
+            psnr = d["glass_psnr_db_min"]
             print(f"  {label} against after: {d['rgb_values_differing']} of {d['rgb_values']} RGB values differ "
                   f"(at most {d['rgb_max_difference']} levels), {d['depth_pixels_differing']} depth pixels; "
-                  f"glass PSNR at least {d['glass_psnr_db_min']:.1f} dB")
+                  + (f"glass PSNR at least {psnr:.1f} dB" if psnr is not None else "glass pixels equal"))
 
 
 def main(argv: list[str] | None = None) -> None:

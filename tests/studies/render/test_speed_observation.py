@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from studies.render.speed_observation import STAGES, compare_observations, main, medians, parse_arm, with_other
+from studies.render.speed_observation import (STAGES, compare_observations, differences, main, medians, parse_arm,
+                                              with_other)
 
 
 def test_an_arm_names_a_checkout_and_render_config_fields(tmp_path):
@@ -45,7 +46,7 @@ def test_observations_compare_by_values_depth_and_glass_psnr():
     a = _observation(np.random.default_rng(0))
     same = compare_observations(a, {k: v.copy() for k, v in a.items()})
     assert same["rgb_values_differing"] == 0 and same["depth_pixels_differing"] == 0  # NaN equals NaN
-    assert same["glass_psnr_db"] == float("inf") and same["rgb_values"] == 2 * 6 * 8 * 3
+    assert same["glass_psnr_db"] is None and same["rgb_values"] == 2 * 6 * 8 * 3
     b = {k: v.copy() for k, v in a.items()}
     b["left_rgb"][2, 2, 0] = (int(a["left_rgb"][2, 2, 0]) + 4) % 256   # a glass pixel
     b["right_rgb"][0, 7, 1] = (int(a["right_rgb"][0, 7, 1]) + 1) % 256  # not glass: no PSNR change
@@ -58,3 +59,13 @@ def test_observations_compare_by_values_depth_and_glass_psnr():
     assert d["glass_psnr_db"] == pytest.approx(expected)
     with pytest.raises(ValueError, match="different sizes"):
         compare_observations(a, _observation(np.random.default_rng(1), size=(4, 4)))
+
+
+def test_differences_sum_the_seeds_and_skip_equal_glass():
+    rows = [{"vs_after": {"rgb_values_differing": 3, "rgb_values": 10, "depth_pixels_differing": 0,
+                          "rgb_max_difference": 1, "glass_psnr_db": 90.0}},
+            {"vs_after": {"rgb_values_differing": 0, "rgb_values": 10, "depth_pixels_differing": 2,
+                          "rgb_max_difference": 0, "glass_psnr_db": None}}]
+    assert differences(rows) == {"rgb_values_differing": 3, "rgb_values": 20, "depth_pixels_differing": 2,
+                                 "rgb_max_difference": 1, "glass_psnr_db_min": 90.0}
+    assert differences(rows[1:])["glass_psnr_db_min"] is None
