@@ -89,9 +89,6 @@ def register(mi) -> None:
                 callback.put_object("specular_transmittance", self.specular_transmittance,
                                     mi.ParamFlags.Differentiable)
 
-        def parameters_changed(self, keys):
-            pass
-
         def to_string(self):
             return f"OpaqueIorDielectric[eta={self.eta}]"
 
@@ -126,9 +123,6 @@ def register(mi) -> None:
         def traverse(self, callback):
             callback.put("scale", self.scale, mi.ParamFlags.NonDifferentiable)
             callback.put_object("texture", self.texture, mi.ParamFlags.Differentiable)
-
-        def parameters_changed(self, keys):
-            pass
 
         def to_string(self):
             return f"UVScaledTexture[scale={self.scale}]"
