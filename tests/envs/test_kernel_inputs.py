@@ -77,7 +77,11 @@ def test_a_new_scene_reuses_the_path_tracing_kernels(renderer):
     try:
         spec = three_object_scene(small_rig(96, 72), seed=3)
         first = _kernel_hashes(renderer, spec)
-        second = _kernel_hashes(renderer, _another_scene(spec))
+        other = _another_scene(spec)
+        second = _kernel_hashes(renderer, other)
     finally:
         dr.set_flag(dr.JitFlag.KernelHistory, flag)
     assert first and second <= first, f"{len(second - first)} kernel(s) compiled for the new scene's values"
+    p = renderer.params  # and the new values reached the plugins
+    assert dr.allclose(p["obj1.bsdf.eta"], other.objects[1].material.ior)
+    assert dr.allclose(p["table.bsdf.reflectance.scale"], 1.5 * other.environment.table_uv_scale)
