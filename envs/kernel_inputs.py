@@ -13,8 +13,10 @@ kernel serves every scene:
   evaluates its child `texture` (a `bitmap` with the identity `to_uv`). Parameters: `scale`,
   `texture.*`.
 
-`register(mi)` registers both once per process and variant; the scalar variant has no kernels
-and uses Mitsuba's own plugins (`docs/design.md §rendering`).
+The third kind of such value, the `to_world` of the lights, projector and backdrop (a rectangle
+light's sampling reads it as a literal), is set as an opaque transform by
+`MitsubaScene._transform`. `register(mi)` registers both plugins once per process and variant;
+the scalar variant has no kernels and uses Mitsuba's own plugins (`docs/design.md §rendering`).
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# A further stage of StereoPose and KeyPose (docs/training.md, "Stages 3 and 4 of StereoPose and
-# KeyPose"): warm starts from the shipped checkpoints, 5000 steps x 16 each on the same union of
+# A further stage of StereoPose and KeyPose (docs/training.md, "Stage 3 of StereoPose and KeyPose" and
+# "Stage 4 ..."): warm starts from the shipped checkpoints, 5000 steps x 16 each on the same union of
 # crops, a snapshot every 1000 steps (the learning curve's points), into RUNS_DIR/{stereopose,
 # keypose}_stageSTAGE. Both run at once on one thread each; StereoPose goes in 10-minute segments
 # while KeyPose runs, then on SP_THREADS threads once KeyPose is done. Rerun it after any stop:

@@ -12,6 +12,7 @@ not part of what ships.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 from typing import Callable, TypeVar
@@ -117,6 +118,11 @@ def load_checkpoint(directory: str | Path, config_cls: type[C], build: Callable[
                               f"{_hint(make_command)}")
     model.load_state_dict(state)
     return model.to(device).eval(), config
+
+
+def weights_digest(directory: str | Path) -> str:
+    """The first 16 hex digits of the SHA-256 of `directory`/model.pt: names exactly these weights."""
+    return hashlib.sha256((Path(directory) / "model.pt").read_bytes()).hexdigest()[:16]
 
 
 def read_train_info(directory: str | Path) -> dict:

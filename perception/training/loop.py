@@ -22,7 +22,6 @@ run that already reached `run.steps` changes nothing and returns its train.json.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import subprocess
@@ -39,8 +38,8 @@ from tqdm import tqdm
 
 from envs.render_settings import generator_render_settings, write_render_settings
 from perception.training.batches import Batch, LossFn, batch_to
-from perception.training.checkpoint import (TRAIN_FILE, CheckpointError, load_config,
-                                            load_resume_state, load_state_dict, save_checkpoint, save_resume_state)
+from perception.training.checkpoint import (TRAIN_FILE, CheckpointError, load_config, load_resume_state,
+                                            load_state_dict, save_checkpoint, save_resume_state, weights_digest)
 from perception.training.config import RunConfig, TrainConfig
 from perception.training.lineage import checkpoint_lineage, samples_seen_total, stage_summary
 from perception.training.log import RunningMeans, append_log, plot_loss_curve, truncate_log
@@ -85,8 +84,7 @@ def describe_init(directory: Path) -> str:
     commit = _clean_commit(directory)
     if commit:
         return f"{directory} at commit {commit}"
-    digest = hashlib.sha256((directory / "model.pt").read_bytes()).hexdigest()[:16]
-    return f"{directory} (model.pt sha256 {digest})"
+    return f"{directory} (model.pt sha256 {weights_digest(directory)})"
 
 
 def _clean_commit(directory: Path) -> str | None:

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from assets import SYMMETRIC
+from perception.training.checkpoint import weights_digest
 from studies.harness import evaluated_objects
 from studies.stereopose.validate import ap_table
 
@@ -94,13 +95,6 @@ def paired_difference(rows_a: list[dict], rows_b: list[dict], column: str = "10d
 
 
 
-def weights_key(checkpoint: str | Path) -> str:
-    """A short hash of a checkpoint's model.pt (names its cached validation rows)."""
-    import hashlib
-
-    return hashlib.sha256((Path(checkpoint) / "model.pt").read_bytes()).hexdigest()[:16]
-
-
 def cached_rows(cache: Path, estimator_name: str, checkpoint: str | Path, categories: tuple[str, ...], objects: int,
                 kinds: tuple[str, ...] = ("single", "mixed"), render_items: tuple[str, ...] = ()) -> list[dict]:
     """`validation_rows` of every scene kind in `kinds` (each row marked with its "kind"), read back
@@ -112,7 +106,7 @@ def cached_rows(cache: Path, estimator_name: str, checkpoint: str | Path, catego
     from eval.records import jsonable
 
     render = f"-{hashlib.sha256(repr(sorted(render_items)).encode()).hexdigest()[:8]}" if render_items else ""
-    name = f"{estimator_name}-{weights_key(checkpoint)}-{'_'.join(categories)}-{objects}-{'_'.join(kinds)}{render}.json"
+    name = f"{estimator_name}-{weights_digest(checkpoint)}-{'_'.join(categories)}-{objects}-{'_'.join(kinds)}{render}.json"
     path = Path(cache) / name
     if path.is_file():
         return json.loads(path.read_text())["rows"]

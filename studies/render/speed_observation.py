@@ -124,8 +124,8 @@ def compare_observations(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> 
     depth_a, depth_b = a["depth"], b["depth"]
     depth_differs = ~((depth_a == depth_b) | (np.isnan(depth_a) & np.isnan(depth_b)))
     glass = a["instance_mask"] > 0
-    glass_error = (difference[0][glass].astype(float) ** 2).sum() + (difference[1][glass].astype(float) ** 2).sum()
-    mse = glass_error / max(2 * 3 * int(glass.sum()), 1)
+    glass_difference = difference[:, glass].astype(float)  # (2, glass pixels, 3)
+    mse = float((glass_difference ** 2).mean()) if glass_difference.size else 0.0
     return {"rgb_values_differing": int((difference > 0).sum()), "rgb_values": int(difference.size),
             "rgb_max_difference": int(difference.max()), "depth_pixels_differing": int(depth_differs.sum()),
             "glass_psnr_db": None if mse == 0 else float(10 * np.log10(255.0 ** 2 / mse))}
